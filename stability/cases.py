@@ -67,18 +67,26 @@ def run_case(case: dict) -> CaseRun:
     return CaseRun(model, track, wind, built, result)
 
 
+CENSORED = ("stable", "equilibrium_limit")  # statuses whose response is only a lower bound: limit_kmh
+
+
 def critical_speed_case(case: dict) -> dict:
-    """Scalar results of one case (for run_study): status, critical speed (km/h, None when stable up to
-    the highest speed), hunting frequency (Hz), the further crossings and the scan limit."""
+    """Scalar results of one case (for run_study): status (stability.critical.STATUSES), critical
+    speed (km/h, None unless status is 'critical'), hunting frequency (Hz), limit_kmh (the speed up to
+    which the vehicle was found stable when the response is censored: v_max for 'stable', the
+    equilibrium limit for 'equilibrium_limit'; the equilibrium limit above a critical speed, if any),
+    the further crossings, the contact linearization and its amplitude (mm)."""
     r = run_case(case).result
     s = r.summary()
     return {
         "status": s["status"],
         "critical_speed_kmh": s["critical_speed_kmh"],
         "frequency_hz": s["frequency_hz"],
-        "stable_up_to_kmh": r.scan[-1].speed * KMH if r.status == "stable" else None,
+        "limit_kmh": r.scan[-1].speed * KMH if r.status == "stable" else s["no_equilibrium_above_kmh"],
         "crossings": ";".join(f"{c['speed_kmh']:.2f}:{c['becomes']}" for c in s["damping_crossings"]),
         "refined": s["damping_crossings"][0]["refined"] if r.status == "critical" else None,
-        "no_equilibrium_above_kmh": s["no_equilibrium_above_kmh"],
+        "limit_reason": s["limit_reason"],
+        "linearization": s["linearization"]["mode"],
+        "amplitude_mm": s["linearization"]["amplitude_mm"],
         "elapsed_s": s["elapsed_s"],
     }

@@ -1,6 +1,7 @@
-"""Linear critical speed: scan the speed upwards (continuing the equilibrium), bracket every sign
-change of the largest real part of the candidate hunting modes, refine the first one with Brent's
-method, and report the hunting eigenvalue, its frequency and damping along the way.
+"""Linear critical speed: scan the speed upwards (continuing the equilibrium), examine the interval up
+to an equilibrium limit and any window narrower than the step, bracket every sign change of the
+largest real part of the candidate hunting modes, refine the first one with Brent's method, and
+report the hunting eigenvalue, its frequency and damping, and the status of the answer.
 """
 from __future__ import annotations
 
@@ -12,14 +13,17 @@ import scipy.optimize
 
 from vehicle.builder import BuiltVehicle
 
-from .equilibrium import KMH, Equilibrium, EquilibriumError, solve_equilibrium
-from .linear import Eigen, eigen, linearize
+from wheelrail.element import AmplitudeRangeError
+
+from .equilibrium import KMH, ContactRangeError, Equilibrium, EquilibriumError, solve_equilibrium
+from .linear import ContactLinearization, Eigen, eigen, linearize
 
 
 @dataclass
 class SpeedPoint:
     """Stability at one speed (m/s): the least-damped candidate mode, the largest real part of the real
-    (non-oscillatory) eigenvalues (``divergence`` > 0: a static instability), and the whole spectrum."""
+    (non-oscillatory) eigenvalues (``divergence`` > 0: a static instability), the whole spectrum and
+    what the contact linearization saw."""
 
     speed: float
     max_real: float
@@ -27,6 +31,7 @@ class SpeedPoint:
     divergence: float
     eigen: Eigen = field(repr=False)
     equilibrium: Equilibrium = field(repr=False)
+    contact: ContactLinearization = field(repr=False)
 
     @property
     def frequency_hz(self) -> float:
@@ -41,23 +46,35 @@ def stability_at(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, toleran
                  epsilon: float | None = None) -> SpeedPoint:
     """Equilibrium, linearization and eigen analysis at speed V (m/s) and lateral air velocity U_y."""
     eq = solve_equilibrium(built, speed, U_y, tolerance=tolerance)
-    e = eigen(linearize(built, tolerance, epsilon))
+    lin = linearize(built, tolerance, epsilon)
+    e = eigen(lin)
     k = e.least_damped()
-    return SpeedPoint(speed, float(e.values[k].real), complex(e.values[k]), e.max_real_nonoscillatory(), e, eq)
+    return SpeedPoint(speed, float(e.values[k].real), complex(e.values[k]), e.max_real_nonoscillatory(), e, eq,
+                      lin.contact)
+
+
+STATUSES = ("critical", "stable", "equilibrium_limit", "unstable_at_v_min")
+WINDOW_DEPTH = 1.0        # 1/s: a local maximum of max Re λ above −WINDOW_DEPTH is searched for a hidden window
+WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more than this
+WINDOW_XTOL = 0.25 / KMH  # m/s: resolution of that search
+LIMIT_RESOLUTION = 2.5 / KMH  # m/s: the equilibrium limit is bisected to this
+FLANGE_NEAR = 0.9         # a wheelset beyond this fraction of the flange-contact onset "reaches the flange"
 
 
 @dataclass
 class CriticalSpeed:
     """Result of a critical-speed search (speeds in m/s).
 
-    status: 'critical' (a crossing was found), 'stable' (stable up to v_max, or up to the highest
-    speed with an equilibrium: see ``limit``) or 'unstable_at_v_min' (already unstable at v_min: lower
-    v_min); limit: (speed, reason) when the scan stopped early because no equilibrium in the contact
-    table exists above that speed; critical_speed: first speed where the least-damped mode
-    becomes unstable (None unless status is 'critical'); crossings: every sign change of the largest
-    real part between scan speeds as (speed, 'unstable'|'stable', refined) — the first onset refined
-    to xtol, the others interpolated between the scan speeds; point: the stability at the critical speed (at v_max when
-    stable, at v_min when unstable there); scan: the stability at every scan speed.
+    status (STATUSES): 'critical' (the least-damped mode becomes unstable at ``critical_speed``);
+    'stable' (every speed up to v_max has an equilibrium and is stable); 'equilibrium_limit' (stable
+    as far as the equilibrium exists, but there is none above ``limit[0]`` < v_max: a censored
+    result, never 'stable'); 'unstable_at_v_min' (lower v_min). limit: (highest speed with an
+    equilibrium, reason in a user's words) when the scan was cut — also with 'critical' when the cut
+    lies above the onset; crossings: every sign change of the largest real part as (speed,
+    'unstable'|'stable', refined) — the first onset refined to xtol, the others interpolated between
+    evaluated speeds; point: the stability at the critical speed (at the highest speed examined
+    otherwise, at v_min when unstable there); scan: the stability at every speed examined (the scan,
+    the last converged speed below the limit, the window searches), sorted by speed.
     """
 
     status: str
@@ -74,8 +91,15 @@ class CriticalSpeed:
     def frequency_hz(self) -> float | None:
         return None if self.critical_speed is None else self.point.frequency_hz
 
+    @property
+    def limit_speed(self) -> float:
+        """The speed (m/s) up to which the answer holds: the critical speed, the equilibrium limit or v_max."""
+        if self.critical_speed is not None:
+            return self.critical_speed
+        return self.limit[0] if self.limit is not None else self.scan[-1].speed
+
     def summary(self) -> dict:
-        """JSON-ready numbers (km/h, Hz)."""
+        """JSON-ready numbers (km/h, Hz, mm)."""
         return {
             "status": self.status,
             "critical_speed_kmh": None if self.critical_speed is None else self.critical_speed * KMH,
@@ -86,6 +110,7 @@ class CriticalSpeed:
             "divergence_from_kmh": next((p.speed * KMH for p in self.scan if p.divergence > 0), None),
             "no_equilibrium_above_kmh": None if self.limit is None else float(self.limit[0] * KMH),
             "limit_reason": None if self.limit is None else self.limit[1],
+            **self.point.contact.summary(),
             "elapsed_s": self.elapsed_s,
         }
 
@@ -94,28 +119,39 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
                    step: float = 20 / KMH, xtol: float = 0.005 / KMH, tolerance: float = 1e-9,
                    epsilon: float | None = None) -> CriticalSpeed:
     """Search the linear critical speed between v_min and v_max (m/s) in scan steps of ``step``,
-    refined to ``xtol`` (default 0.005 km/h, so the result is good to 0.01 km/h)."""
+    refined to ``xtol`` (default 0.005 km/h, so the result is good to 0.01 km/h).
+
+    Besides the scan speeds it examines the last speed the continuation reached below an equilibrium
+    limit, and searches every local maximum of max Re λ closer to zero than WINDOW_DEPTH for an
+    unstable window narrower than the step (bounded Brent maximisation to WINDOW_XTOL)."""
     if not 0 < v_min < v_max:
         raise ValueError(f"v_min = {v_min * KMH:g} km/h, v_max = {v_max * KMH:g} km/h: need 0 < v_min < v_max")
     if not step > 0:
         raise ValueError(f"step = {step * KMH:g} km/h: must be > 0")
     start = time.perf_counter()
-    n = max(2, int(np.ceil((v_max - v_min) / step)) + 1)
-    scan, limit = [], None
-    for v in np.linspace(v_min, v_max, n):
+    points: dict[float, SpeedPoint] = {}
+
+    def at(v: float) -> SpeedPoint:
+        if v not in points:
+            points[v] = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon)
+        return points[v]
+
+    limit = None
+    for v in np.linspace(v_min, v_max, max(2, int(np.ceil((v_max - v_min) / step)) + 1)):
         try:
-            scan.append(stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon))
-        except EquilibriumError as exc:
-            if not scan:
+            at(float(v))
+        except (EquilibriumError, AmplitudeRangeError) as exc:
+            if not points:
                 raise
-            limit = (scan[-1].speed, str(exc))
+            limit = _limit(built, at, max(points), exc)
             break
+    scan = sorted(points.values(), key=lambda p: p.speed)
+    for i in range(1, len(scan) - 1):   # hidden windows between scan speeds
+        a, b, c = scan[i - 1], scan[i], scan[i + 1]
+        if b.max_real > -WINDOW_DEPTH and b.max_real > max(a.max_real, c.max_real) + WINDOW_PROMINENCE and b.max_real < 0:
+            _search_window(lambda v: at(v).max_real, a.speed, c.speed)
+    scan = sorted(points.values(), key=lambda p: p.speed)
 
-    def f(v: float) -> float:
-        return stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon).max_real
-
-    # every sign change between scan speeds, linearly interpolated; the first onset of instability is
-    # refined with Brent's method (the later ones keep the scan's resolution, ± step/2)
     crossings = [(a.speed - a.max_real * (b.speed - a.speed) / (b.max_real - a.max_real),
                   "unstable" if b.max_real >= 0 else "stable", False, (a.speed, b.speed))
                  for a, b in zip(scan, scan[1:]) if (a.max_real < 0) != (b.max_real < 0)]
@@ -125,19 +161,65 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
         lo, hi = crossings[onset][3]
         point = min(scan, key=lambda p: abs(p.speed - crossings[onset][0]))
         try:
-            v = scipy.optimize.brentq(f, lo, hi, xtol=xtol)
-            point = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon)
+            v = scipy.optimize.brentq(lambda v: at(v).max_real, lo, hi, xtol=xtol)
+            point = at(v)
             crossings[onset] = (v, "unstable", True, (lo, hi))
-        except EquilibriumError as exc:  # keep the interpolated value, flagged as not refined
+        except (EquilibriumError, AmplitudeRangeError) as exc:  # keep the interpolated value, flagged as not refined
             limit = limit or (lo, f"refinement of the onset failed: {exc}")
     crossings = [c[:3] for c in crossings]
     if scan[0].max_real >= 0:
         status, first = "unstable_at_v_min", None
-    elif onset is None:
-        status, first = "stable", None
-    else:
+    elif onset is not None:
         status, first = "critical", crossings[onset][0]
+    else:
+        status, first = ("stable" if limit is None else "equilibrium_limit"), None
     return CriticalSpeed(status, first, v_min, v_max, crossings, point, scan, time.perf_counter() - start, limit)
+
+
+def _search_window(f, lo: float, hi: float) -> None:
+    """Evaluate f (max Re λ, cached by the caller) where it peaks between lo and hi (m/s)."""
+    try:
+        scipy.optimize.minimize_scalar(lambda v: -f(v), bounds=(lo, hi), method="bounded",
+                                       options={"xatol": WINDOW_XTOL, "maxiter": 12})
+    except (EquilibriumError, AmplitudeRangeError):
+        pass  # an equilibrium gap inside the scan: the scan points around it stand
+
+
+def _limit(built: BuiltVehicle, at, last: float, exc: Exception) -> tuple[float, str]:
+    """(highest speed with an equilibrium, reason in a user's words) after ``exc`` cut the scan above
+    ``last`` (m/s): the interval up to the failure is examined by bisection to LIMIT_RESOLUTION."""
+    converged, failed = getattr(exc, "converged", None), getattr(exc, "failed", None)
+    if converged is not None and converged[0] > last * (1 + 1e-9):
+        try:
+            at(converged[0])
+            last = converged[0]
+        except (EquilibriumError, AmplitudeRangeError):
+            pass
+    high = failed[0] if failed is not None else None
+    while high is not None and high - last > LIMIT_RESOLUTION:
+        mid = 0.5 * (last + high)
+        try:
+            at(mid)
+            last = mid
+        except (EquilibriumError, AmplitudeRangeError) as e:
+            high, exc = mid, e
+    if isinstance(exc, AmplitudeRangeError):
+        return last, f"the describing function cannot be formed above {last * KMH:.1f} km/h: {exc}"
+    reasons = []
+    for w in at(last).contact.wheelsets:
+        onset = built.wheel_rail[w["wheelset"]].rigid.flange_onset
+        side = onset[0] if w["y"] >= 0 else onset[1]
+        if side is not None and abs(w["y"]) >= FLANGE_NEAR * abs(side):
+            reasons.append(f"{w['wheelset']} reaches flange contact at y = {w['y'] * 1e3:.2f} mm "
+                           f"(flange contact from {side * 1e3:+.2f} mm)")
+    above = "" if high is None else f" (no equilibrium at {high * KMH:.1f} km/h)"
+    if isinstance(exc, ContactRangeError):
+        reasons.append(f"Newton's iterate left the contact table above {last * KMH:.1f} km/h{above}: {exc}")
+    else:
+        residual = getattr(exc, "residual", None)
+        reasons.append(f"Newton did not converge above {last * KMH:.1f} km/h{above}"
+                       + ("" if residual is None else f": residual {residual:.3g}"))
+    return last, "; ".join(reasons)
 
 
 def root_locus(scan: list[SpeedPoint], start: complex, start_speed: float) -> tuple[np.ndarray, np.ndarray]:

@@ -26,7 +26,15 @@ CONTINUATION_STEP = (20.0 / KMH, 5.0)  # largest step of the speed (m/s) and lat
 
 
 class EquilibriumError(RuntimeError):
-    """The static solver found no equilibrium (message says where and with which residual)."""
+    """The static solver found no equilibrium (message says where and with which residual).
+
+    converged: the last operating point (V, U_y) the continuation reached on its way (None if none);
+    failed: the operating point where it failed; residual: Newton's residual there (None if not known)."""
+
+    def __init__(self, message: str, converged: tuple[float, float] | None = None,
+                 failed: tuple[float, float] | None = None, residual: float | None = None):
+        super().__init__(message)
+        self.converged, self.failed, self.residual = converged, failed, residual
 
 
 class ContactRangeError(EquilibriumError):
@@ -85,8 +93,9 @@ def initial_state(built: BuiltVehicle) -> None:
     load = static_wheel_load(built.spec)
     q = np.zeros(len(built.mbs.systemData.GetODE2Coordinates()))
     for name, element in built.wheel_rail.items():
-        g = element.spline(0.0)
-        c_h, delta = g[8:10].mean(), g[2:4].mean()
+        g = element.nonlinear(0.0)
+        c_h = g[[element.column("c_h", 0), element.column("c_h", 1)]].mean()
+        delta = g[[element.column("delta", 0), element.column("delta", 1)]].mean()
         q[built.mbs.GetNodeODE2Index(built.nodes[name]) + 2] = -(load / c_h) ** (2 / 3) / math.cos(delta)
     built.mbs.systemData.SetODE2Coordinates(q.tolist(), exu.ConfigurationType.Initial)
     built.mbs.systemData.SetODE2Coordinates_t(np.zeros_like(q).tolist(), exu.ConfigurationType.Initial)
@@ -141,8 +150,9 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
     path[-1] = (speed, U_y)
     done = path.pop(0)
     if not _solve_once(built, *done, ss):
+        residual = built.mbs.sys['staticSolver'].conv.residual
         raise EquilibriumError(f"no equilibrium at the start of the continuation ({_where(built, *done)}): "
-                               f"residual {built.mbs.sys['staticSolver'].conv.residual:.3g}")
+                               f"residual {residual:.3g}", None, done, residual)
     halvings = 0
     while path:
         target = path[0]
@@ -151,17 +161,17 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
             continue
         halvings += 1
         if halvings > max_halvings:
+            residual = built.mbs.sys['staticSolver'].conv.residual
             raise EquilibriumError(f"no equilibrium at {_where(built, *target)} (continued from "
-                                   f"{_where(built, *done)}): Newton residual "
-                                   f"{built.mbs.sys['staticSolver'].conv.residual:.3g} after "
-                                   f"{built.mbs.sys['staticSolver'].it.newtonStepsCount} iterations")
+                                   f"{_where(built, *done)}): Newton residual {residual:.3g} after "
+                                   f"{built.mbs.sys['staticSolver'].it.newtonStepsCount} iterations", done, target, residual)
         path.insert(0, tuple((a + b) / 2 for a, b in zip(done, target)))
     for name, element in built.wheel_rail.items():
         if element.out_of_range is not None:
             lo, hi = element.y_range
             raise ContactRangeError(f"{name}: lateral shift {element.out_of_range * 1e3:.2f} mm is outside the contact "
                                     f"table ({lo * 1e3:.1f} … {hi * 1e3:.1f} mm) at {_where(built, speed, U_y)}: "
-                                    "flange climb or a table too narrow (widen y_max)")
+                                    "flange climb or a table too narrow (widen y_max)", built.solved_at, (speed, U_y))
     built.solved_at = (speed, U_y)
     return built.mbs.sys["staticSolver"].it.newtonStepsCount
 

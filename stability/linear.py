@@ -2,13 +2,17 @@
 
 ``linearize`` calls Exudyn's ``ComputeLinearizedSystem`` (numerical Jacobians of all elements, user
 functions included) about the system's *initial* state — where ``solve_equilibrium`` leaves the
-equilibrium — and keeps the free coordinates: M q̈ + D q̇ + K q = 0. Massless damper nodes make M
+equilibrium — and keeps the free coordinates: M q̈ + D q̇ + K q = 0. The contact is linearized as
+the model's ContactSpec says: 'describing' (default) hands Exudyn quasi-linear contact functions
+about each wheelset's equilibrium shift y0 (WheelRailElement.quasi_linear: value at y0, first-
+harmonic gain at the amplitude A as slope), 'local' the equilibrium's table itself. Massless damper nodes make M
 singular; ``eigen`` solves the generalized problem A x = λ B x with x = (q, q̇),
 A = [[0, I], [−K, −D]], B = [[I, 0], [0, M]], and drops the infinite eigenvalues they produce.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from contextlib import ExitStack
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -33,6 +37,44 @@ class LinearSystem:
     labels: list[str]
     massless: np.ndarray
     speed: float
+    contact: "ContactLinearization | None" = None
+
+
+@dataclass
+class ContactLinearization:
+    """How the contact was linearized: mode ('describing' | 'local'), amplitude A (m; the stated one,
+    also in local mode, where it sets ``warnings``), and per wheelset its equilibrium shift y0 (m), the
+    local conicity ½·dΔr/dy of the equilibrium's table and the describing conicity ½·N_Δr(y0, A) of
+    the rigid geometry (None when y0 ± A leaves the table); warnings: in local mode, the wheelsets that
+    sit within A of a rigid contact-point jump."""
+
+    mode: str
+    amplitude: float
+    wheelsets: list[dict] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        """JSON-ready (mm)."""
+        return {"linearization": {"mode": self.mode, "amplitude_mm": self.amplitude * 1e3},
+                "wheelsets": [{"wheelset": w["wheelset"], "y_mm": w["y"] * 1e3, "local_conicity": w["local_conicity"],
+                               "describing_conicity": w["describing_conicity"]} for w in self.wheelsets],
+                "linearization_warnings": list(self.warnings)}
+
+
+def contact_linearization(built: BuiltVehicle) -> ContactLinearization:
+    """What the linearization at the stored equilibrium sees of the contact (ContactLinearization)."""
+    spec = built.spec.contact
+    out = ContactLinearization(spec.linearization, spec.amplitude)
+    for name, element in built.wheel_rail.items():
+        y0 = element.lateral_shift(built.node_coordinates(name)[0])
+        local, describing = element.conicities(y0, spec.amplitude)
+        out.wheelsets.append({"wheelset": name, "y": y0, "local_conicity": local, "describing_conicity": describing})
+        near = [j.y for j in element.rigid.jumps if abs(j.y - y0) < spec.amplitude]
+        if spec.linearization == "local" and near:
+            out.warnings.append(f"{name} at y = {y0 * 1e3:.2f} mm is within {spec.amplitude * 1e3:g} mm of a contact-"
+                                f"point jump (y = {near[0] * 1e3:.2f} mm): its local slope does not represent a motion "
+                                "of that amplitude (use contact_linearization=describing)")
+    return out
 
 
 @dataclass
@@ -82,11 +124,16 @@ def linearize(built: BuiltVehicle, tolerance: float = 1e-9, epsilon: float | Non
     if epsilon is not None:
         ss.staticSolver.newton.numericalDifferentiation.relativeEpsilon = epsilon
         ss.timeIntegration.newton.numericalDifferentiation.relativeEpsilon = epsilon
-    M, K, D = built.mbs.ComputeLinearizedSystem(ss)
+    contact = contact_linearization(built)
+    with ExitStack() as stack:
+        if contact.mode == "describing":
+            for w in contact.wheelsets:
+                stack.enter_context(built.wheel_rail[w["wheelset"]].quasi_linear(w["y"], contact.amplitude))
+        M, K, D = built.mbs.ComputeLinearizedSystem(ss)
     free = built.ode2_indices()
     M, K, D = (np.asarray(X)[np.ix_(free, free)] for X in (M, K, D))
     massless = np.array([c.massless for c in built.coordinates])
-    return LinearSystem(M, K, D, built.labels(), massless, built.speed)
+    return LinearSystem(M, K, D, built.labels(), massless, built.speed, contact)
 
 
 def eigen(lin: LinearSystem) -> Eigen:

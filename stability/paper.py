@@ -64,12 +64,12 @@ def wind_conditions(model: str, overrides: dict, radius: float, cant: float, *, 
 
 def equivalent_conicity_of(model: str, overrides: dict, amplitude: float = 3e-3) -> float:
     """EN 15302 equivalent conicity (-) of the model's profile pair at ``amplitude`` (m), rigid contact."""
-    from vehicle.contact import contact_table_for
+    from vehicle.contact import contact_tables_for
     from vehicle.model import load_model
     from wheelrail.conicity import conicity_from_table
 
     contact = load_model(model, {**overrides, "contact": "profiles", "contact_blend": "rigid"}).spec.contact
-    return float(conicity_from_table(contact_table_for(contact, 1.0), [amplitude])[0])
+    return float(conicity_from_table(contact_tables_for(contact, 1.0)[1], [amplitude])[0])
 
 
 def sweep(model: str, overrides: dict, axes: dict, *, csv_path=None, jobs=1, executor=None, progress=True,
@@ -118,7 +118,7 @@ def orthogonal_experiment(model: str, overrides: dict, *, factors=PAPER_TABLE4, 
     failed = [i + 1 for i, r in enumerate(rows) if r.get("error")]
     if failed:
         raise RuntimeError(f"orthogonal experiment: runs {failed} failed: {rows[failed[0] - 1]['error']}")
-    response = np.array([r["critical_speed_kmh"] if r["critical_speed_kmh"] is not None else r["stable_up_to_kmh"]
+    response = np.array([r["critical_speed_kmh"] if r["critical_speed_kmh"] is not None else r["limit_kmh"]
                          for r in rows], dtype=float)
     analysis = range_analysis(levels, response, [f.name for f in factors])
     return DoeResult(tuple(factors), levels, rows, response, analysis)

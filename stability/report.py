@@ -162,7 +162,7 @@ def write_report(path: Path, *, conditions, cone, grid, doe, layouts, plan, quic
     L += ["## 5. Suspension layouts (R = 6000 m, cant 0.06 m)", ""]
     L += _table(["layout", "wind", "critical speed (km/h)", "frequency (Hz)"],
                 [[r["layout"], r["wind"], _f(r.get("critical_speed_kmh"), "{:.1f}") if r.get("status") == "critical"
-                  else f"stable up to {_f(r.get('stable_up_to_kmh'))}" if r.get("status") == "stable" else (r.get("error") or r.get("status")),
+                  else f"stable up to {_f(r.get('limit_kmh'))}" if r.get("status") == "stable" else (r.get("error") or r.get("status")),
                   _f(r.get("frequency_hz"), "{:.2f}")] for r in layouts])
     L += ["", "## Timings", ""] + [f"* {k}: {v:.1f} s" for k, v in timings.items()] + [""]
     L += ["## Why the numbers differ from the paper", "",

@@ -168,9 +168,9 @@ def _grid_outputs(o: Outputs, rows: list[dict], plan: Plan) -> None:
             ax.set_title(f"wind {wind} against no wind")
             o.figure(fig_name, fig)
     o.table("critical_speed_grid", ["wind", "radius_m", "cant_m", "status", "critical_speed_kmh", "frequency_hz",
-                                    "stable_up_to_kmh", "crossings", "error"],
+                                    "limit_kmh", "crossings", "error"],
             [[r["wind"], r["radius"], r["cant"], r.get("status"), r.get("critical_speed_kmh"), r.get("frequency_hz"),
-              r.get("stable_up_to_kmh"), r.get("crossings"), r.get("error")] for r in rows])
+              r.get("limit_kmh"), r.get("crossings"), r.get("error")] for r in rows])
 
 
 def _doe_outputs(o: Outputs, doe) -> None:
@@ -190,9 +190,9 @@ def _doe_outputs(o: Outputs, doe) -> None:
 
 
 def _layout_outputs(o: Outputs, rows: list[dict], plan: Plan) -> None:
-    o.table("layout_comparison", ["layout", "wind", "status", "critical_speed_kmh", "frequency_hz", "stable_up_to_kmh", "error"],
+    o.table("layout_comparison", ["layout", "wind", "status", "critical_speed_kmh", "frequency_hz", "limit_kmh", "error"],
             [[r["layout"], r["wind"], r.get("status"), r.get("critical_speed_kmh"), r.get("frequency_hz"),
-              r.get("stable_up_to_kmh"), r.get("error")] for r in rows])
+              r.get("limit_kmh"), r.get("error")] for r in rows])
     done = [r for r in rows if r.get("status") == "critical"]
     winds = list(dict.fromkeys(r["wind"] for r in done))
     series = {f"wind {w}": [next((r["critical_speed_kmh"] for r in done if r["layout"] == layout and r["wind"] == w), np.nan)

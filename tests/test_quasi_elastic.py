@@ -223,7 +223,7 @@ def test_full_table_jumps_hertz_and_element():
     assert [round(b / MM, 2) for b in t.breaks[1:-1]] == [-6.25, -4.85, -0.21, 0.21, 4.85, 6.25]
     assert t.flange_onset[0] == pytest.approx(6.251 * MM, abs=0.003 * MM)
     element = WheelRailElement(t, CreepOptions(), 0.0, 0.0, 100.0, {"V": 50.0})
-    assert np.all(np.isfinite(element.spline(t.y)))
+    assert np.all(np.isfinite(element.nonlinear(t.y)))
     json.dumps(t.summary(), allow_nan=False)
 
 
@@ -382,7 +382,7 @@ def test_region_full_table_edge_cache_and_inputs(regions):
     assert [round(j.y / MM, 2) for j in t.jumps] == [-6.25, 6.25]
     assert [round(b / MM, 2) for b in t.breaks[1:-1]] == [-6.25, -4.85, -0.21, 0.21, 4.85, 6.25]
     element = WheelRailElement(t, CreepOptions(), 0.0, 0.0, 100.0, {"V": 50.0})
-    assert np.all(np.isfinite(element.spline(t.y)))
+    assert np.all(np.isfinite(element.nonlinear(t.y)))
     json.dumps(t.summary(), allow_nan=False)
     assert t.inputs["approach_m"] == 1e-4 and t.inputs["blend"] == "region"
     assert contact_table(approach=1e-4).inputs["blend"] == "minima" and contact_table().inputs["blend"] is None

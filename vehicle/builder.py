@@ -34,7 +34,7 @@ from aero.element import add_aero_element
 from wheelrail.element import CreepOptions, WheelRailElement, add_wheel_rail_element
 from wheelrail.material import Material
 
-from .contact import contact_table_for
+from .contact import contact_tables_for
 from .preload import static_wheel_load, vertical_preloads
 from .spec import AXES, GROUND, SpringDamper, Track, VehicleSpec
 from .track import body_acceleration, place, rotation_z
@@ -197,7 +197,7 @@ def build(spec: VehicleSpec, track: Track, speed: float = 1.0) -> BuiltVehicle:
         along[axis] = element.damping
         springs[element.name] = mbs.AddObject(CartesianSpringDamper(markerNumbers=[marker_node, marker_b], damping=along))
 
-    table = contact_table_for(spec.contact, static_wheel_load(spec))
+    table, rigid = contact_tables_for(spec.contact, static_wheel_load(spec))
     creep = CreepOptions(
         kind=spec.contact.creep, f11=spec.contact.f11, f22=spec.contact.f22, saturation=spec.contact.saturation,
         mu=spec.contact.mu, material=Material(spec.contact.E, spec.contact.nu), c33=spec.contact.c33)
@@ -205,7 +205,7 @@ def build(spec: VehicleSpec, track: Track, speed: float = 1.0) -> BuiltVehicle:
     for body in spec.moving_bodies:
         if body.kind == "wheelset":
             element = WheelRailElement(table, creep, curvature=kappa, heading=headings[body.name],
-                                       spin_inertia=spec.wheelset.spin_inertia, variables=mbs.variables)
+                                       spin_inertia=spec.wheelset.spin_inertia, variables=mbs.variables, rigid=rigid)
             add_wheel_rail_element(mbs, nodes[body.name], element)
             wheel_rail[body.name] = element
 

@@ -18,19 +18,21 @@ from .spec import ContactSpec
 REDUCED_PENETRATION = 0.5  # δ0 / Hertz approach (Piotrowski & Kik 2008)
 
 
-def contact_table_for(spec: ContactSpec, wheel_load: float) -> ContactTable:
-    """Contact geometry for the spec: the analytic cone on knife-edge rails, or the profile pair
-    (quasi-elastic as spec.blend says; ``wheel_load`` (N) sets δ0 when spec.approach is 0)."""
+def contact_tables_for(spec: ContactSpec, wheel_load: float) -> tuple[ContactTable, ContactTable]:
+    """(equilibrium table, rigid table) for the spec: the analytic cone on knife-edge rails (both),
+    or the profile pair — quasi-elastic as spec.blend says (``wheel_load`` (N) sets δ0 when
+    spec.approach is 0) — and its rigid geometry, from which describing functions are taken."""
     if spec.model == "cone":
-        return ContactTable.cone(spec.conicity, r0=spec.r0, half_gauge=spec.half_gauge, y_max=spec.y_max,
+        cone = ContactTable.cone(spec.conicity, r0=spec.r0, half_gauge=spec.half_gauge, y_max=spec.y_max,
                                  step=spec.step)
+        return cone, cone
     geometry = dict(rail_inclination=spec.inclination, gauge=spec.gauge, back_to_back=spec.back_to_back,
                     r0=spec.r0, y_max=spec.y_max, step=spec.step)
     rigid = contact_table(spec.wheel, spec.rail, **geometry)
     if spec.blend == "rigid":
-        return rigid
-    return contact_table(spec.wheel, spec.rail, **geometry, blend=spec.blend,
-                         approach=spec.approach or virtual_penetration(rigid, wheel_load, Material(spec.E, spec.nu)))
+        return rigid, rigid
+    approach = spec.approach or virtual_penetration(rigid, wheel_load, Material(spec.E, spec.nu))
+    return contact_table(spec.wheel, spec.rail, **geometry, blend=spec.blend, approach=approach), rigid
 
 
 def virtual_penetration(rigid: ContactTable, wheel_load: float, material: Material) -> float:

@@ -49,6 +49,12 @@ COMMON: dict[str, Parameter] = {
                                "profile contact: region (quasi-elastic), minima or rigid", ("region", "minima", "rigid")),
     "contact_approach": Parameter(0.0, "m", "0 = half the Hertz approach at the static wheel load",
                                   "virtual penetration δ0 of the quasi-elastic contact table"),
+    "contact_linearization": Parameter("describing", "", "EN 15302 / UIC 518 practice (describing)",
+                                       "linearization of the contact for the eigenvalues: describing (first-harmonic "
+                                       "gain at contact_amplitude) or local (slope at the equilibrium)",
+                                       ("describing", "local")),
+    "contact_amplitude": Parameter(0.003, "m", "EN 14363 / UIC 518: 3 mm",
+                                   "lateral amplitude A of the describing-function linearization"),
     "gauge": Parameter(1.435, "m", "EN 13848 nominal", "track gauge, measured 14 mm below the rail top"),
     "back_to_back": Parameter(1.360, "m", "EN 13260 nominal", "wheel back-to-back distance"),
     "creep": Parameter("kalker", "", "railhunt", "creep coefficients: kalker (Hertz ellipse) or linear (f11, f22)",
@@ -157,4 +163,5 @@ def contact_spec(p: dict[str, Any], r0: float, half_gauge: float) -> ContactSpec
         model=p["contact"], wheel=p["wheel_profile"] or None, rail=p["rail_profile"] or None,
         inclination=p["rail_inclination"], y_max=p["contact_y_max"], step=p["contact_step"], blend=p["contact_blend"], approach=p["contact_approach"], gauge=p["gauge"], back_to_back=p["back_to_back"],
         r0=r0, half_gauge=half_gauge, conicity=p["conicity"], creep=p["creep"], f11=p["f11"], f22=p["f22"],
-        saturation=p["saturation"], mu=p["mu"], c33=p["c33"])
+        saturation=p["saturation"], mu=p["mu"], c33=p["c33"], linearization=p["contact_linearization"],
+        amplitude=p["contact_amplitude"])

@@ -168,6 +168,11 @@ class ContactSpec:
     f33 = 0); saturation: Shen–Hedrick–Elkins on/off; mu friction coefficient; E (Pa), nu: elastic
     constants; c33: Kalker's spin–spin coefficient C33 (dimensionless) given by the user, 0 (default)
     sets f33 = 0 — no citable C33 table ships with railhunt (wheelrail.kalker).
+    linearization: how the stability analysis linearizes the contact about the equilibrium —
+    'describing' (default: every contact function keeps its value at the wheelset's equilibrium
+    shift y0 and takes the first-harmonic gain of the rigid geometry at ``amplitude`` as its slope)
+    or 'local' (the slope of the equilibrium's table at y0); amplitude: A of the describing
+    function (m, 0 < A < y_max; default 3 mm as EN 14363 / UIC 518).
     """
 
     model: str = "profiles"
@@ -191,8 +196,14 @@ class ContactSpec:
     E: float = 2.1e11
     nu: float = 0.28
     c33: float = 0.0
+    linearization: str = "describing"
+    amplitude: float = 0.003
 
     def __post_init__(self):
+        if self.linearization not in ("describing", "local"):
+            raise ValueError(f"ContactSpec.linearization = {self.linearization!r}: must be 'describing' or 'local'")
+        if not (isinstance(self.amplitude, (int, float)) and 0 < self.amplitude < self.y_max):
+            raise ValueError(f"ContactSpec.amplitude = {self.amplitude!r} m: must be in (0, y_max = {self.y_max!r} m)")
         if self.model not in ("profiles", "cone"):
             raise ValueError(f"ContactSpec.model = {self.model!r}: must be 'profiles' or 'cone'")
         if self.blend not in ("region", "minima", "rigid"):

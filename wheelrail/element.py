@@ -15,6 +15,7 @@ searches for the contact point.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,11 +24,22 @@ from exudyn.rigidBodyUtilities import RotXYZ2G, RotXYZ2RotationMatrix
 
 from .contact import ContactTable
 from .creep import creepages, linear_creep_forces, she_saturation
+from .describing import describing_gain
 from .hertz import hertz_constants, relative_curvatures
 from .kalker import creep_coefficients
 from .material import Material
 
 SIDE = np.array([1.0, -1.0])  # left wheel at +y, right wheel at −y
+#: Columns of the element's contact functions of y (WheelRailElement.columns): per wheel (left, right)
+#: rolling radius, contact angle, lateral and vertical arm of the contact point, Hertz constant C_H and
+#: the Kalker coefficients per unit load; then the rigid-contact roll and height of the wheelset.
+PER_WHEEL = ("r", "delta", "arm_y", "arm_z", "c_h", "k11", "k22", "k23", "k33")
+POSE = ("roll_r", "z_r")
+LINEARIZATIONS = ("describing", "local")
+
+
+class AmplitudeRangeError(ValueError):
+    """y0 ± A of a describing-function linearization leaves the contact table."""
 
 
 @dataclass(frozen=True)
@@ -87,27 +99,36 @@ class WheelForces:
 class WheelRailElement:
     """Wheel–rail forces of one wheelset on its contact table.
 
-    table: rigid contact geometry; creep: CreepOptions; curvature: signed track curvature κ (1/m);
-    heading: track heading of the wheelset's reference position (rad; its node's reference yaw);
-    spin_inertia: I_wy (kg·m²); variables: the ``mbs.variables`` dict holding the speed 'V' (m/s).
+    table: contact geometry of the equilibrium (quasi-elastic or rigid); rigid: the rigid contact
+    geometry from which the describing-function gains are taken (default: ``table``); creep:
+    CreepOptions; curvature: signed track curvature κ (1/m); heading: track heading of the wheelset's
+    reference position (rad; its node's reference yaw); spin_inertia: I_wy (kg·m²); variables: the
+    ``mbs.variables`` dict holding the speed 'V' (m/s).
+
+    ``geometry`` is the function y → contact columns (PER_WHEEL, POSE) that ``evaluate`` uses: the
+    splines of ``table`` (``nonlinear``), or inside ``quasi_linear(y0, A)`` its quasi-linear
+    replacement for a linearization.
     """
 
     def __init__(self, table: ContactTable, creep: CreepOptions, curvature: float, heading: float,
-                 spin_inertia: float, variables: dict):
+                 spin_inertia: float, variables: dict, rigid: ContactTable | None = None):
         self.table, self.creep = table, creep
+        self.rigid = table if rigid is None else rigid
         self.curvature, self.heading, self.spin_inertia = curvature, heading, spin_inertia
         self.variables = variables
         self.out_of_range = None  # the last lateral shift (m) found outside the table, if any
         c, s = np.cos(heading), np.sin(heading)
         self.to_global = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self.spline = table.spline_of(self._columns())
+        self.nonlinear = table.spline_of(self.columns(table))
+        self.geometry = self.nonlinear
+        self._rigid_geometry = None
         self.y_range = (table.y[0], table.y[-1])
 
-    def _columns(self) -> np.ndarray:
-        """Tabulated quantities (rows) against y: per wheel r, δ, lateral/vertical arm, C_H and the
-        creep coefficients per unit load (f11, f22 per N^(2/3), f23 per N, f33 per N^(4/3)); then
-        the rigid-contact roll φ_r and height z_r of the wheelset."""
-        t, m = self.table, self.creep.material
+    def columns(self, t: ContactTable) -> np.ndarray:
+        """Contact functions (rows, see PER_WHEEL and POSE) of table ``t`` on its grid: per wheel r,
+        δ, lateral/vertical arm, C_H and the creep coefficients per unit load (f11, f22 per
+        N^(2/3), f23 per N, f33 per N^(4/3)); then the rigid-contact roll φ_r and height z_r."""
+        m = self.creep.material
         arm_y = t.y_contact - t.y
         arm_z = t.z_contact - (t.r0 + t.z)
         A, B = relative_curvatures(t.r, t.curv_wheel, t.curv_rail)
@@ -115,6 +136,48 @@ class WheelRailElement:
         f11, f22, f23, f33 = creep_coefficients(hertz.a1, hertz.b1, m.G, m.nu,
                                                 spin_spin=self.creep.c33 if self.creep.c33 > 0 else "zero")
         return np.vstack([t.r, t.delta, arm_y, arm_z, hertz.c_h, f11, f22, f23, f33, t.roll[None], t.z[None]])
+
+    def column(self, name: str, side: int | None = None) -> int:
+        """Index of a contact column: a PER_WHEEL name with side (0 left, 1 right), or a POSE name."""
+        return 2 * PER_WHEEL.index(name) + side if side is not None else 2 * len(PER_WHEEL) + POSE.index(name)
+
+    def lateral_shift(self, q) -> float:
+        """Lateral shift y (m) of the wheelset in its own track frame for node coordinates q."""
+        return float(-self.to_global[1, 0] * q[0] + self.to_global[0, 0] * q[1])
+
+    def describing_gains(self, y0: float, amplitude: float) -> np.ndarray:
+        """First-harmonic gains N_f(y0, A) (wheelrail.describing) of every contact column on the
+        rigid geometry; AmplitudeRangeError when y0 ± A leaves it."""
+        lo, hi = self.rigid.y[0], self.rigid.y[-1]
+        if not (lo <= y0 - amplitude and y0 + amplitude <= hi):
+            raise AmplitudeRangeError(
+                f"contact amplitude {amplitude * 1e3:g} mm about y0 = {y0 * 1e3:.2f} mm leaves the contact table "
+                f"({lo * 1e3:.1f} … {hi * 1e3:.1f} mm): lower contact_amplitude or raise contact_y_max")
+        if self._rigid_geometry is None:
+            self._rigid_geometry = self.rigid.spline_of(self.columns(self.rigid))
+        return describing_gain(self._rigid_geometry, y0, amplitude, self.rigid.breaks)
+
+    @contextmanager
+    def quasi_linear(self, y0: float, amplitude: float):
+        """Within the block the element's contact functions are quasi-linear about y0 (m): the value
+        of the equilibrium's table at y0 and the describing-function slope at amplitude A (m)."""
+        value, gain = self.nonlinear(y0), self.describing_gains(y0, amplitude)
+        self.geometry = lambda y: value + gain * (y - y0)
+        try:
+            yield
+        finally:
+            self.geometry = self.nonlinear
+
+    def conicities(self, y0: float, amplitude: float) -> tuple[float, float | None]:
+        """(local, describing) conicity at y0 (m): ½·dΔr/dy of the equilibrium's table and ½·N_Δr(y0, A)
+        of the rigid geometry (None when y0 ± A leaves it)."""
+        sides = [self.column("r", 0), self.column("r", 1)]
+        local = 0.5 * float(np.diff(self.nonlinear(y0, 1)[sides])[0]) * -1.0
+        try:
+            gain = self.describing_gains(y0, amplitude)[sides]
+        except AmplitudeRangeError:
+            return local, None
+        return local, 0.5 * float(gain[0] - gain[1])
 
     def rotation_G(self, q) -> np.ndarray:
         """G(θ) of the node's Tait–Bryan angles θ (reference yaw = heading): ω_global = G·θ̇."""
@@ -136,9 +199,9 @@ class WheelRailElement:
         roll, yaw = np.arctan2(A[2, 1], A[2, 2]), np.arctan2(A[1, 0], A[0, 0])
         G = self.rotation_G(q) if G is None else G
         omega = self.to_global.T @ (G @ np.asarray(q_t[3:6]))
-        g = self.spline(y)
-        r, delta, arm_y, arm_z, c_h, k11, k22, k23, k33 = g[0:18].reshape(9, 2)
-        roll_r, z_r = g[18], g[19]
+        g = self.geometry(y)
+        r, delta, arm_y, arm_z, c_h, k11, k22, k23, k33 = g[:2 * len(PER_WHEEL)].reshape(len(PER_WHEEL), 2)
+        roll_r, z_r = g[2 * len(PER_WHEEL):]
         cos_d, sin_d = np.cos(delta), np.sin(delta)
         penetration = -((q[2] - z_r) + arm_y * (roll - roll_r)) * cos_d
         N = c_h * np.maximum(penetration, 0.0) ** 1.5

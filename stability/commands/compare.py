@@ -38,7 +38,7 @@ def run(args) -> CommandResult:
     rows = layout_comparison(args.model, base, layouts, radius, args.cant, args.wind, csv_path=csv_path,
                              jobs=args.jobs, progress=not args.no_progress)
     files = [csv_path]
-    series = {f"wind {w}": [next(r["critical_speed_kmh"] or r["stable_up_to_kmh"] or 0.0 for r in rows
+    series = {f"wind {w}": [next(r["critical_speed_kmh"] or r["limit_kmh"] or 0.0 for r in rows
                                  if r["layout"] == layout and r["wind"] == w and not r.get("error")) for layout in layouts]
               for w in args.wind} if not any(r.get("error") for r in rows) else {}
     if series:

@@ -33,6 +33,9 @@ def run(args) -> CommandResult:
                 f"{wind.speed:g} m/s)")
     elif result.status == "stable":
         head = f"stable up to {result.scan[-1].speed * KMH:.1f} km/h (least damping ratio there {p.damping_ratio:.4f})"
+    elif result.status == "equilibrium_limit":
+        head = (f"no critical speed found: stable up to {result.limit[0] * KMH:.1f} km/h, where the equilibrium ends "
+                f"(censored: the vehicle was not examined up to --v-max {args.v_max:g} km/h)")
     else:
         head = f"already unstable at v_min = {args.v_min:.1f} km/h: lower --v-min"
     lines = [head]
@@ -40,6 +43,14 @@ def run(args) -> CommandResult:
               for v, kind, refined in result.crossings]
     if result.limit is not None:
         lines.append(f"  no equilibrium above {result.limit[0] * KMH:.1f} km/h: {result.limit[1]}")
-    lines.append(f"  ({len(result.scan)} scan speeds, {result.elapsed_s:.2f} s)")
+    lin = data["linearization"]
+    lines.append(f"  contact linearization: {lin['mode']}" + (f" at {lin['amplitude_mm']:g} mm" if lin["mode"] == "describing" else "")
+                 + "; wheelsets (y mm / local conicity / describing conicity at "
+                 + f"{lin['amplitude_mm']:g} mm): "
+                 + ", ".join(f"{w['y_mm']:.2f}/{w['local_conicity']:.3f}/" + ("—" if w["describing_conicity"] is None
+                                                                               else f"{w['describing_conicity']:.3f}")
+                             for w in data["wheelsets"]))
+    lines += [f"  warning: {w}" for w in data["linearization_warnings"]]
+    lines.append(f"  ({len(result.scan)} speeds examined, {result.elapsed_s:.2f} s)")
     lines += [f"  wrote {f}" for f in files]
     return CommandResult(data, "\n".join(lines), files)

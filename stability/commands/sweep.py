@@ -68,5 +68,5 @@ def describe(row: dict) -> str:
     if row["status"] == "critical":
         return f"{row['critical_speed_kmh']:.2f} km/h ({row['frequency_hz']:.2f} Hz)"
     if row["status"] == "stable":
-        return f"stable up to {row['stable_up_to_kmh']:.1f} km/h"
+        return f"stable up to {row['limit_kmh']:.1f} km/h"
     return row["status"]

@@ -1,0 +1,41 @@
+"""Describing-function (first-harmonic) gains of contact quantities at a stated amplitude.
+
+For a function f of the lateral shift y, linearized at y0 for a harmonic motion of amplitude A:
+
+    N_f(y0, A) = 1/(π·A) · ∫_0^{2π} f(y0 + A·sin θ)·sin θ dθ        (→ f'(y0) as A → 0)
+
+The integrand repeats on θ ∈ [π/2, 3π/2] what it does on [−π/2, π/2], so N_f = 2/(πA)·∫_{−π/2}^{π/2}.
+f is piecewise smooth (splines between contact-point jumps): the θ range is cut at every break
+θ_b = asin((y_b − y0)/A) and each piece integrated by Gauss–Legendre, which integrates a jump of
+height J at s = (y_j − y0)/A exactly — its gain 2J·√(1 − s²)/(πA), continuous in y0 — and the
+smooth parts to spectral accuracy between the spline knots.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: θ sub-intervals on [−π/2, π/2] and Gauss points per sub-interval (the default quadrature;
+#: doubling both changes the S1002/UIC60 gains by < 1e-6 relative, see tests/test_describing.py)
+PIECES = 32
+POINTS = 8
+
+
+def quadrature(y0: float, amplitude: float, breaks=(), pieces: int = PIECES, points: int = POINTS):
+    """Nodes y (m) and weights w such that Σ w·f(y) = N_f(y0, A) for f piecewise smooth between
+    ``breaks`` (m). amplitude A > 0 (m)."""
+    if not (np.isfinite(amplitude) and amplitude > 0):
+        raise ValueError(f"amplitude = {amplitude!r} m: must be > 0")
+    s = (np.asarray(breaks, dtype=float) - y0) / amplitude
+    cuts = np.arcsin(s[np.abs(s) < 1.0])
+    edges = np.unique(np.concatenate([np.linspace(-np.pi / 2, np.pi / 2, pieces + 1), cuts]))
+    x, w = np.polynomial.legendre.leggauss(points)
+    half = 0.5 * np.diff(edges)
+    theta = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * x[None, :]
+    weight = half[:, None] * w[None, :] * np.sin(theta) * (2.0 / (np.pi * amplitude))
+    return (y0 + amplitude * np.sin(theta)).ravel(), weight.ravel()
+
+
+def describing_gain(f, y0: float, amplitude: float, breaks=(), pieces: int = PIECES, points: int = POINTS):
+    """N_f(y0, A) of a vectorised f: y (n,) → (n, ...) (module doc); shape f's trailing shape."""
+    y, w = quadrature(y0, amplitude, breaks, pieces, points)
+    return np.tensordot(w, np.asarray(f(y)), axes=(0, 0))
