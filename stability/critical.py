@@ -58,6 +58,7 @@ WINDOW_DEPTH = 1.0        # 1/s: a local maximum of max Re λ above −WINDOW_DE
 WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more than this
 WINDOW_XTOL = 0.25 / KMH  # m/s: resolution of that search
 LIMIT_RESOLUTION = 2.5 / KMH  # m/s: the equilibrium limit is bisected to this
+LIMIT_FILL = 10.0 / KMH       # m/s: finest spacing at which the interval up to the limit is examined
 FLANGE_NEAR = 0.9         # a wheelset beyond this fraction of the flange-contact onset "reaches the flange"
 
 
@@ -121,8 +122,8 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
     """Search the linear critical speed between v_min and v_max (m/s) in scan steps of ``step``,
     refined to ``xtol`` (default 0.005 km/h, so the result is good to 0.01 km/h).
 
-    Besides the scan speeds it examines the last speed the continuation reached below an equilibrium
-    limit, and searches every local maximum of max Re λ closer to zero than WINDOW_DEPTH for an
+    Besides the scan speeds it examines the interval up to an equilibrium limit (the limit bisected
+    to LIMIT_RESOLUTION, the interval filled at the step or LIMIT_FILL, whichever is finer), and searches every local maximum of max Re λ closer to zero than WINDOW_DEPTH for an
     unstable window narrower than the step (bounded Brent maximisation to WINDOW_XTOL)."""
     if not 0 < v_min < v_max:
         raise ValueError(f"v_min = {v_min * KMH:g} km/h, v_max = {v_max * KMH:g} km/h: need 0 < v_min < v_max")
@@ -143,7 +144,12 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
         except (EquilibriumError, AmplitudeRangeError) as exc:
             if not points:
                 raise
-            limit = _limit(built, at, max(points), exc)
+            last = max(points)
+            limit = _limit(built, at, last, exc)
+            fill = min(step, LIMIT_FILL)
+            n_fill = int(np.ceil((limit[0] - last) / fill))
+            for u in np.linspace(last, limit[0], n_fill + 1)[1:-1] if n_fill > 1 else ():
+                at(float(u))   # the interval up to the limit, at the scan step or LIMIT_FILL if finer
             break
     scan = sorted(points.values(), key=lambda p: p.speed)
     for i in range(1, len(scan) - 1):   # hidden windows between scan speeds

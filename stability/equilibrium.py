@@ -102,10 +102,10 @@ def initial_state(built: BuiltVehicle) -> None:
     built.solved_at = None
 
 
-def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> bool:
+def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> tuple[bool, tuple[str, float] | None]:
+    """One Newton solve at (speed, U_y) from the stored state: (converged inside the contact tables,
+    (wheelset, lateral shift in m) when it converged outside one). On failure the state is restored."""
     built.set_operating_point(speed, U_y)
-    for element in built.wheel_rail.values():
-        element.out_of_range = None
     q0 = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
     exu.config.printToConsole = False  # a failed Newton is retried in smaller steps: keep its banner quiet
     try:
@@ -114,9 +114,16 @@ def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> bool:
         ok = False
     finally:
         exu.config.printToConsole = True
+    outside = None
+    if ok:
+        for name, element in built.wheel_rail.items():
+            y = element.lateral_shift(built.node_coordinates(name)[0])
+            if not element.y_range[0] <= y <= element.y_range[1]:
+                outside, ok = (name, y), False
+                break
     if not ok:
         built.mbs.systemData.SetODE2Coordinates(q0, exu.ConfigurationType.Initial)
-    return ok
+    return ok, outside
 
 
 def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = 1e-9,
@@ -149,29 +156,29 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
     path = [tuple(a + (b - a) * k / steps for a, b in zip(start, (speed, U_y))) for k in range(steps + 1)]
     path[-1] = (speed, U_y)
     done = path.pop(0)
-    if not _solve_once(built, *done, ss):
+    if not _solve_once(built, *done, ss)[0]:
         residual = built.mbs.sys['staticSolver'].conv.residual
         raise EquilibriumError(f"no equilibrium at the start of the continuation ({_where(built, *done)}): "
                                f"residual {residual:.3g}", None, done, residual)
     halvings = 0
     while path:
         target = path[0]
-        if _solve_once(built, *target, ss):
+        ok, outside = _solve_once(built, *target, ss)
+        if ok:
             done = path.pop(0)
             continue
         halvings += 1
         if halvings > max_halvings:
+            where = f"at {_where(built, *target)} (continued from {_where(built, *done)})"
+            if outside is not None:
+                lo, hi = built.wheel_rail[outside[0]].y_range
+                raise ContactRangeError(f"{outside[0]}: lateral shift {outside[1] * 1e3:.2f} mm is outside the contact "
+                                        f"table ({lo * 1e3:.1f} … {hi * 1e3:.1f} mm) {where}: flange climb or a table "
+                                        "too narrow (widen contact_y_max)", done, target)
             residual = built.mbs.sys['staticSolver'].conv.residual
-            raise EquilibriumError(f"no equilibrium at {_where(built, *target)} (continued from "
-                                   f"{_where(built, *done)}): Newton residual {residual:.3g} after "
+            raise EquilibriumError(f"no equilibrium {where}: Newton residual {residual:.3g} after "
                                    f"{built.mbs.sys['staticSolver'].it.newtonStepsCount} iterations", done, target, residual)
         path.insert(0, tuple((a + b) / 2 for a, b in zip(done, target)))
-    for name, element in built.wheel_rail.items():
-        if element.out_of_range is not None:
-            lo, hi = element.y_range
-            raise ContactRangeError(f"{name}: lateral shift {element.out_of_range * 1e3:.2f} mm is outside the contact "
-                                    f"table ({lo * 1e3:.1f} … {hi * 1e3:.1f} mm) at {_where(built, speed, U_y)}: "
-                                    "flange climb or a table too narrow (widen y_max)", built.solved_at, (speed, U_y))
     built.solved_at = (speed, U_y)
     return built.mbs.sys["staticSolver"].it.newtonStepsCount
 
