@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "conicity",
     "equilibrium",
     "critical-speed",
+    "amplitude",
     "root-locus",
     "mode",
     "sweep",
