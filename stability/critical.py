@@ -57,6 +57,8 @@ STATUSES = ("critical", "stable", "equilibrium_limit", "unstable_at_v_min")
 WINDOW_DEPTH = 1.0        # 1/s: a local maximum of max Re λ above −WINDOW_DEPTH is searched for a hidden window
 WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more than this
 WINDOW_XTOL = 0.25 / KMH  # m/s: resolution of that search
+REFINE_WIDTH = 2.5 / KMH  # m/s: intervals below the first onset are bisected down to this where needed
+REFINE_MAX = 40           # largest number of such bisections per search
 LIMIT_RESOLUTION = 2.5 / KMH  # m/s: the equilibrium limit is bisected to this
 LIMIT_FILL = 10.0 / KMH       # m/s: finest spacing at which the interval up to the limit is examined
 FLANGE_NEAR = 0.9         # a wheelset beyond this fraction of the flange-contact onset "reaches the flange"
@@ -124,7 +126,9 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
 
     Besides the scan speeds it examines the interval up to an equilibrium limit (the limit bisected
     to LIMIT_RESOLUTION, the interval filled at the step or LIMIT_FILL, whichever is finer), and searches every local maximum of max Re λ closer to zero than WINDOW_DEPTH for an
-    unstable window narrower than the step (bounded Brent maximisation to WINDOW_XTOL)."""
+    unstable window narrower than the step (bounded Brent maximisation to WINDOW_XTOL); below the
+    first onset it bisects every interval where max Re λ could reach zero at the rate it changes
+    nearby (a Lipschitz bound, down to REFINE_WIDTH)."""
     if not 0 < v_min < v_max:
         raise ValueError(f"v_min = {v_min * KMH:g} km/h, v_max = {v_max * KMH:g} km/h: need 0 < v_min < v_max")
     if not step > 0:
@@ -152,10 +156,11 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
                 at(float(u))   # the interval up to the limit, at the scan step or LIMIT_FILL if finer
             break
     scan = sorted(points.values(), key=lambda p: p.speed)
-    for i in range(1, len(scan) - 1):   # hidden windows between scan speeds
+    for i in range(1, len(scan) - 1):   # hidden windows between scan speeds: local maxima
         a, b, c = scan[i - 1], scan[i], scan[i + 1]
         if b.max_real > -WINDOW_DEPTH and b.max_real > max(a.max_real, c.max_real) + WINDOW_PROMINENCE and b.max_real < 0:
             _search_window(lambda v: at(v).max_real, a.speed, c.speed)
+    _refine_below_onset(at, points)
     scan = sorted(points.values(), key=lambda p: p.speed)
 
     crossings = [(a.speed - a.max_real * (b.speed - a.speed) / (b.max_real - a.max_real),
@@ -180,6 +185,33 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
     else:
         status, first = ("stable" if limit is None else "equilibrium_limit"), None
     return CriticalSpeed(status, first, v_min, v_max, crossings, point, scan, time.perf_counter() - start, limit)
+
+
+def _refine_below_onset(at, points: dict) -> None:
+    """Bisect the stable scan intervals below the first onset where max Re λ could reach zero at the
+    rate it changes nearby: max(f(a), f(b)) + L·(b − a)/2 ≥ 0, L the largest |slope| of the interval
+    and its neighbours (a Lipschitz bound), down to REFINE_WIDTH, at most REFINE_MAX evaluations."""
+    for _ in range(REFINE_MAX):
+        scan = sorted(points.values(), key=lambda p: p.speed)
+        v = np.array([p.speed for p in scan])
+        f = np.array([p.max_real for p in scan])
+        if v.size < 2 or f[0] >= 0:
+            return
+        unstable = np.flatnonzero(f >= 0)
+        end = unstable[0] if unstable.size else v.size - 1      # intervals [v[i], v[i+1]], i < end
+        slope = np.abs(np.diff(f) / np.diff(v))
+        L = np.maximum.reduce([slope, np.r_[slope[1:], 0.0], np.r_[0.0, slope[:-1]]])
+        wide = np.diff(v) > REFINE_WIDTH
+        reach = np.maximum(f[:-1], f[1:]) + 0.5 * L * np.diff(v) >= 0
+        candidates = np.flatnonzero(wide & reach)
+        candidates = candidates[candidates < end]
+        if candidates.size == 0:
+            return
+        i = candidates[0]
+        try:
+            at(0.5 * (v[i] + v[i + 1]))
+        except (EquilibriumError, AmplitudeRangeError):
+            return   # an equilibrium gap inside the scan: the points around it stand
 
 
 def _search_window(f, lo: float, hi: float) -> None:

@@ -20,11 +20,12 @@ PIECES = 32
 POINTS = 8
 
 
-def quadrature(y0: float, amplitude: float, breaks=(), pieces: int = PIECES, points: int = POINTS):
+def quadrature(y0: float, amplitude: float, breaks=(), pieces: int | None = None, points: int | None = None):
     """Nodes y (m) and weights w such that Σ w·f(y) = N_f(y0, A) for f piecewise smooth between
-    ``breaks`` (m). amplitude A > 0 (m)."""
+    ``breaks`` (m). amplitude A > 0 (m); pieces, points: the quadrature (None = PIECES, POINTS)."""
     if not (np.isfinite(amplitude) and amplitude > 0):
         raise ValueError(f"amplitude = {amplitude!r} m: must be > 0")
+    pieces, points = pieces or PIECES, points or POINTS
     s = (np.asarray(breaks, dtype=float) - y0) / amplitude
     cuts = np.arcsin(s[np.abs(s) < 1.0])
     edges = np.unique(np.concatenate([np.linspace(-np.pi / 2, np.pi / 2, pieces + 1), cuts]))
@@ -35,7 +36,7 @@ def quadrature(y0: float, amplitude: float, breaks=(), pieces: int = PIECES, poi
     return (y0 + amplitude * np.sin(theta)).ravel(), weight.ravel()
 
 
-def describing_gain(f, y0: float, amplitude: float, breaks=(), pieces: int = PIECES, points: int = POINTS):
+def describing_gain(f, y0: float, amplitude: float, breaks=(), pieces: int | None = None, points: int | None = None):
     """N_f(y0, A) of a vectorised f: y (n,) → (n, ...) (module doc); shape f's trailing shape."""
     y, w = quadrature(y0, amplitude, breaks, pieces, points)
     return np.tensordot(w, np.asarray(f(y)), axes=(0, 0))

@@ -1,0 +1,84 @@
+"""The critical-speed search: statuses that tell the truth, the interval up to an equilibrium limit,
+windows narrower than the scan step. Synthetic max Re λ(V) for the search logic, the default vehicle
+for the two cases the issue measured."""
+import numpy as np
+import pytest
+
+from stability import critical
+from stability.cases import run_case
+from stability.equilibrium import KMH, EquilibriumError
+from stability.linear import ContactLinearization
+
+
+def synthetic(monkeypatch, max_real, limit_kmh=None):
+    """critical.stability_at replaced by max_real(V in km/h); no equilibrium above limit_kmh."""
+    calls = []
+
+    def fake(built, v, U_y=0.0, **_):
+        calls.append(v * KMH)
+        if limit_kmh is not None and v * KMH > limit_kmh:
+            raise EquilibriumError("no equilibrium", converged=None, failed=(v, U_y), residual=1e3)
+        m = float(max_real(v * KMH))
+        contact = ContactLinearization("describing", 3e-3)
+        return critical.SpeedPoint(v, m, complex(m, 20.0), -np.inf, None, None, contact)
+
+    monkeypatch.setattr(critical, "stability_at", fake)
+    return calls
+
+
+def test_a_window_narrower_than_the_step_is_found(monkeypatch):
+    """A bump of max Re λ that is positive only between 303 and 313 km/h, below zero at every scan speed."""
+    def bump(v):
+        return -0.5 + 0.8 * np.exp(-(((v - 308.0) / 6.0) ** 2))
+    synthetic(monkeypatch, bump)
+    r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=20 / KMH)
+    exact = 308.0 - 6.0 * np.sqrt(np.log(0.8 / 0.5))
+    assert r.status == "critical"
+    assert r.critical_speed * KMH == pytest.approx(exact, abs=0.01)
+    assert [c[1] for c in r.crossings] == ["unstable", "stable"]
+
+
+def test_a_cut_scan_is_never_stable(monkeypatch):
+    synthetic(monkeypatch, lambda v: -0.3, limit_kmh=433.0)
+    r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=50 / KMH)
+    assert r.status == "equilibrium_limit"
+    assert r.limit[0] * KMH == pytest.approx(433.0, abs=2.5)
+    assert "Newton did not converge" in r.limit[1]
+    assert r.summary()["no_equilibrium_above_kmh"] < 600
+
+
+def test_the_interval_up_to_the_limit_is_examined(monkeypatch):
+    """Onset at 420 km/h, between the last scan speed (400) and the equilibrium limit (433)."""
+    calls = synthetic(monkeypatch, lambda v: 0.01 * (v - 420.0), limit_kmh=433.0)
+    r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=100 / KMH)
+    assert r.status == "critical" and r.critical_speed * KMH == pytest.approx(420.0, abs=0.01)
+    assert r.limit is not None and max(calls) > 433.0
+
+
+def test_stable_means_examined_up_to_v_max(monkeypatch):
+    synthetic(monkeypatch, lambda v: -0.3 - 1e-4 * v)
+    r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=50 / KMH)
+    assert r.status == "stable" and r.limit is None and r.scan[-1].speed * KMH == pytest.approx(600.0)
+
+
+DEFAULT = {"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06}
+
+
+def test_vehicle_equilibrium_limit_is_reported():
+    """The default vehicle, local linearization, no wind: no crossing before its equilibrium ends
+    (wheelsets 2 and 4 at the flange) — 'equilibrium_limit', with the reason, not 'stable'."""
+    r = run_case({**DEFAULT, "wind": "none", "contact_linearization": "local",
+                  "v_min_kmh": 400, "v_max_kmh": 600, "step_kmh": 50}).result
+    assert r.status == "equilibrium_limit"
+    assert 450 < r.limit[0] * KMH < 600
+    assert "flange contact" in r.limit[1] and "Newton" in r.limit[1]
+
+
+def test_vehicle_coarse_scan_finds_the_onset_below_the_limit():
+    """Describing mode, no wind: a scan 330, 490 km/h whose second speed has no equilibrium finds
+    the onset between 330 km/h and the limit, equal to a 20 km/h scan's."""
+    coarse = run_case({**DEFAULT, "wind": "none", "v_min_kmh": 330, "v_max_kmh": 600, "step_kmh": 160}).result
+    fine = run_case({**DEFAULT, "wind": "none", "v_min_kmh": 150, "v_max_kmh": 600, "step_kmh": 20}).result
+    assert coarse.status == fine.status == "critical"
+    assert coarse.critical_speed * KMH == pytest.approx(fine.critical_speed * KMH, abs=0.02)
+    assert coarse.critical_speed * KMH < coarse.limit[0] * KMH
