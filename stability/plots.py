@@ -13,6 +13,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 SPEED_LABEL = "speed (km/h)"
 VCR_LABEL = "critical speed (km/h)"
@@ -61,48 +62,93 @@ def plot_root_locus(loci: Mapping[str, tuple], ax=None, *, n_labels: int = 4):
     return fig, ax
 
 
-def plot_critical_speed_map(radii, cants, vcr, v_max=None, ax=None):
+CENSORED_MARKERS = {"stable": "o", "equilibrium_limit": "^"}   # open markers of censored responses
+CENSORED_LABELS = {"stable": "censored: stable up to the scan limit (lower bound)",
+                   "equilibrium_limit": "censored: no equilibrium above (lower bound)"}
+
+
+def plot_critical_speed_map(radii, cants, vcr, v_max=None, ax=None, *, limits=None, kinds=None):
     """Critical speed (km/h) against curve radius (m), one line per cant (m) (Figs. 5–7).
 
-    ``vcr``: (n_cant, n_radius); None or NaN means "stable up to ``v_max``" (km/h, the top of the
-    speed scan), drawn as an open marker at ``v_max`` with its own legend entry.
+    ``vcr``: (n_cant, n_radius); None or NaN means "no critical speed". Without ``limits`` every such
+    entry is "stable up to ``v_max``" (km/h, the top of the speed scan), drawn as an open marker at
+    ``v_max`` with its own legend entry. With ``limits`` ((n_cant, n_radius) km/h, NaN where the
+    response is not censored) an entry without a critical speed is drawn as an open marker at its
+    limit — a lower bound of the critical speed —, shaped by ``kinds`` ((n_cant, n_radius) statuses:
+    'stable' ○, 'equilibrium_limit' △; default 'stable'), each shape with a legend entry; an entry
+    with neither (a failed case) is not drawn, and one with both is refused.
     """
     fig, ax = _axes(ax)
     r, h, v = _grid(radii, cants, vcr, "vcr", allow_nan=True)
-    stable = np.isnan(v)
-    if stable.any():
-        if v_max is None or not np.isfinite(v_max) or v_max <= 0:
-            raise ValueError("v_max: vcr has entries without a critical speed; "
-                             f"give v_max > 0 (km/h), got {v_max}")
-        if np.any(v[~stable] > v_max):
-            raise ValueError(f"v_max: {v_max} km/h is below the largest critical speed "
-                             f"{np.nanmax(v):.1f} km/h")
-    for hi, row, free in zip(h, v, stable):
+    missing = np.isnan(v)
+    if limits is None:
+        if missing.any():
+            if v_max is None or not np.isfinite(v_max) or v_max <= 0:
+                raise ValueError("v_max: vcr has entries without a critical speed; "
+                                 f"give v_max > 0 (km/h), got {v_max}")
+            if np.any(v[~missing] > v_max):
+                raise ValueError(f"v_max: {v_max} km/h is below the largest critical speed "
+                                 f"{np.nanmax(v):.1f} km/h")
+        lim = np.where(missing, v_max if missing.any() else np.nan, np.nan)
+        kind = np.full(v.shape, "stable", dtype=object)
+    else:
+        _, _, lim = _grid(radii, cants, limits, "limits", allow_nan=True)
+        if np.any(~missing & np.isfinite(lim)):
+            raise ValueError("limits: an entry has both a critical speed and a limit (give NaN in limits "
+                             "where the response is not censored)")
+        kind = _kinds(kinds, v.shape)
+    shown = set()
+    for hi, row, row_lim, row_kind in zip(h, v, lim, kind):
         (line,) = ax.plot(r, row, "o-", label=f"cant {hi * 1e3:.0f} mm")
-        if free.any():
-            ax.plot(r[free], np.full(free.sum(), v_max), "o", mfc="none", color=line.get_color(),
-                    label="_nolegend_")
+        for name, marker in CENSORED_MARKERS.items():
+            sel = np.isfinite(row_lim) & (row_kind == name)
+            if sel.any():
+                ax.plot(r[sel], row_lim[sel], marker, ls="none", mfc="none", ms=8, color=line.get_color(),
+                        label="_nolegend_")
+                shown.add(name)
     handles, _ = ax.get_legend_handles_labels()
-    if stable.any():
-        handles.append(Line2D([], [], ls="none", marker="o", mfc="none", color="0.3",
-                              label=f"stable up to {v_max:.0f} km/h"))
+    for name, marker in CENSORED_MARKERS.items():
+        if name in shown:
+            label = (f"stable up to {v_max:.0f} km/h" if limits is None else CENSORED_LABELS[name])
+            handles.append(Line2D([], [], ls="none", marker=marker, mfc="none", color="0.3", label=label))
     ax.set(xlabel="curve radius (m)", ylabel=VCR_LABEL)
-    ax.legend(handles=handles)
+    ax.legend(handles=handles, fontsize=8)
     return fig, ax
 
 
-def plot_percent_change(radii, cants, change, ax=None):
+def plot_percent_change(radii, cants, change, ax=None, *, bounds=None):
     """Percentage change of the critical speed against no wind, against radius (m), per cant (Figs. 8–9).
 
-    ``change``: (n_cant, n_radius) in %, finite (both critical speeds must exist).
+    ``change``: (n_cant, n_radius) in %, finite (both critical speeds must exist) — unless ``bounds``
+    is given: (n_cant, n_radius) of 0 (exact), +1 (a lower bound: the change is at least this, the
+    windy response is censored), −1 (an upper bound: the calm response is censored); then NaN in
+    ``change`` means "not determined" and is left out. Bounds are drawn as open triangles
+    pointing where the true value lies, each kind with a legend entry.
     """
     fig, ax = _axes(ax)
-    r, h, c = _grid(radii, cants, change, "change", allow_nan=False)
+    r, h, c = _grid(radii, cants, change, "change", allow_nan=bounds is not None)
+    if bounds is None:
+        b = np.zeros(c.shape)
+    else:
+        _, _, b = _grid(radii, cants, bounds, "bounds", allow_nan=False)
+        if not np.all(np.isin(b, (-1, 0, 1))):
+            raise ValueError(f"bounds: entries must be -1, 0 or +1, got {np.unique(b).tolist()}")
     ax.axhline(0.0, color="0.4", lw=0.8)
-    for hi, row in zip(h, c):
-        ax.plot(r, row, "o-", label=f"cant {hi * 1e3:.0f} mm")
+    marks = {1: ("^", "lower bound (wind case censored)"), -1: ("v", "upper bound (no-wind case censored)")}
+    shown = set()
+    for hi, row, row_b in zip(h, c, b):
+        (line,) = ax.plot(r, np.where(row_b == 0, row, np.nan), "o-", label=f"cant {hi * 1e3:.0f} mm")
+        for k, (marker, _) in marks.items():
+            sel = (row_b == k) & np.isfinite(row)
+            if sel.any():
+                ax.plot(r[sel], row[sel], marker, ls="none", mfc="none", ms=8, color=line.get_color(),
+                        label="_nolegend_")
+                shown.add(k)
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], ls="none", marker=m, mfc="none", color="0.3", label=lab)
+                for k, (m, lab) in marks.items() if k in shown]
     ax.set(xlabel="curve radius (m)", ylabel="change of critical speed (%)")
-    ax.legend()
+    ax.legend(handles=handles, fontsize=8)
     return fig, ax
 
 
@@ -195,27 +241,44 @@ def plot_modulus_change(changes: Mapping[str, Sequence[float]], dof_names: Seque
 
 
 def plot_grouped_bars(groups: Sequence[str], series: Mapping[str, Sequence[float]], ax=None, *,
-                      ylabel=VCR_LABEL):
+                      ylabel=VCR_LABEL, censored: Mapping[str, Sequence[bool]] | None = None):
     """Grouped bars with value labels: one group per entry of ``groups`` (e.g. suspension layouts),
-    one bar per series (e.g. wind condition); ``series``: label → one value per group."""
+    one bar per series (e.g. wind condition); ``series``: label → one value per group.
+
+    ``censored``: label → one flag per group; a flagged value is a lower bound (no crossing up to it)
+    and is drawn as a hatched bar labelled "≥ value", with a legend entry saying so."""
     fig, ax = _axes(ax)
     items = list(_items(series, "series"))
     width = 0.8 / max(len(items), 1)
+    any_censored = False
     for k, (label, values) in enumerate(items):
         v = _finite(f"series[{label!r}]", values)
         if v.shape != (len(groups),):
             raise ValueError(f"series[{label!r}]: expected {len(groups)} values, got shape {v.shape}")
+        flags = np.zeros(v.size, bool) if censored is None or label not in censored else np.asarray(censored[label], bool)
+        if flags.shape != v.shape:
+            raise ValueError(f"censored[{label!r}]: expected {len(groups)} flags, got shape {flags.shape}")
         bars = ax.bar(np.arange(v.size) + (k - (len(items) - 1) / 2) * width, v, width, label=label)
-        ax.bar_label(bars, fmt="%.0f", fontsize=7)
+        for bar, flag in zip(bars, flags):
+            if flag:
+                bar.set_hatch("//")
+                bar.set_alpha(0.55)
+        ax.bar_label(bars, labels=[f"≥{x:.0f}" if f else f"{x:.0f}" for x, f in zip(v, flags)], fontsize=7)
+        any_censored |= bool(flags.any())
     ax.set_xticks(np.arange(len(groups)), list(groups))
     ax.set(ylabel=ylabel)
-    ax.legend()
+    handles, _ = ax.get_legend_handles_labels()
+    if any_censored:
+        handles.append(Patch(facecolor="none", edgecolor="0.3", hatch="//",
+                             label="censored: no crossing up to this speed (lower bound)"))
+    ax.legend(handles=handles, fontsize=8)
     return fig, ax
 
 
 def plot_doe_ranges(factor_labels: Sequence[str], ranges, ax=None, *,
-                    ylabel="range of mean critical speed (km/h)"):
-    """Range R of the level means per factor of an orthogonal experiment, as bars (Fig. 16)."""
+                    ylabel="range of mean critical speed (km/h)", note: str | None = None):
+    """Range R of the level means per factor of an orthogonal experiment, as bars (Fig. 16);
+    ``note`` (e.g. how censored runs were treated) is printed as the title."""
     r = _finite("ranges", ranges)
     if r.shape != (len(factor_labels),):
         raise ValueError(f"ranges: expected shape ({len(factor_labels)},) to match factor_labels, "
@@ -225,17 +288,49 @@ def plot_doe_ranges(factor_labels: Sequence[str], ranges, ax=None, *,
     ax.bar_label(bars, fmt="%.1f", fontsize=8)
     ax.set_xticks(np.arange(r.size), list(factor_labels), rotation=20, ha="right")
     ax.set(ylabel=ylabel)
+    if note:
+        ax.set_title(note, fontsize=8)
     return fig, ax
 
 
-def plot_level_means(level_values, means, label: str, ax=None, *, ylabel="mean critical speed (km/h)"):
+def plot_level_means(level_values, means, label: str, ax=None, *, ylabel="mean critical speed (km/h)",
+                     censored=None):
     """Mean response at each level of one factor against the level values (Figs. 17–19);
-    ``label`` names the factor with its unit (x axis)."""
+    ``label`` names the factor with its unit (x axis).
+
+    ``censored``: per level, how many of its runs are censored (response = their limit speed, a
+    lower bound); a level with any is drawn as an open marker annotated "k censored", and a legend
+    entry says that its mean is a lower bound."""
     x, y = _xy("level_values/means", level_values, means)
     fig, ax = _axes(ax)
-    ax.plot(x, y, "o-")
+    (line,) = ax.plot(x, y, "o-")
+    if censored is not None:
+        n = _finite("censored", censored)
+        if n.shape != x.shape or np.any(n < 0) or np.any(n != np.round(n)):
+            raise ValueError(f"censored: expected {x.size} counts ≥ 0 (one per level), got {censored}")
+        sel = n > 0
+        if sel.any():
+            ax.plot(x[sel], y[sel], "o", mfc="white", ms=9, color=line.get_color(), label="_nolegend_")
+            for xi, yi, k in zip(x[sel], y[sel], n[sel]):
+                ax.annotate(f"{k:.0f} censored", (xi, yi), xytext=(4, 6), textcoords="offset points", fontsize=7)
+            ax.legend(handles=[Line2D([], [], ls="none", marker="o", mfc="white", color=line.get_color(),
+                                      label="mean includes censored runs (lower bound)")], fontsize=8)
     ax.set(xlabel=label, ylabel=ylabel)
     return fig, ax
+
+
+def _kinds(kinds, shape) -> np.ndarray:
+    """(n_cant, n_radius) censoring statuses (CENSORED_MARKERS' keys), default 'stable'."""
+    if kinds is None:
+        return np.full(shape, "stable", dtype=object)
+    k = np.array(kinds, dtype=object)
+    if k.shape != shape:
+        raise ValueError(f"kinds: expected shape {shape}, got {k.shape}")
+    k = np.where(np.vectorize(lambda x: x is None or x == "")(k), "stable", k)
+    bad = set(k.ravel()) - set(CENSORED_MARKERS)
+    if bad:
+        raise ValueError(f"kinds: unknown statuses {sorted(map(str, bad))}; allowed {list(CENSORED_MARKERS)}")
+    return k
 
 
 def _axes(ax, figsize=(6.4, 4.4)):

@@ -67,6 +67,65 @@ def test_critical_speed_map_shows_stable_points(tmp_path):
         plots.plot_critical_speed_map([-1.0, 8000.0, 1e4], cants, vcr, v_max=500.0)
 
 
+def test_critical_speed_map_marks_censored_responses_at_their_limits(tmp_path):
+    radii, cants = [6000.0, 8000.0, 10000.0], [0.06, 0.09]
+    vcr = [[330.0, 360.0, None], [340.0, np.nan, np.nan]]
+    limits = [[np.nan, np.nan, 600.0], [np.nan, 497.0, np.nan]]        # (0.09, 10000): failed, not drawn
+    kinds = [[None, None, "stable"], [None, "equilibrium_limit", None]]
+    fig, ax = plots.plot_critical_speed_map(radii, cants, vcr, limits=limits, kinds=kinds)
+    open_marks = [ln for ln in ax.lines if ln.get_linestyle() == "None"]
+    assert [(ln.get_marker(), ln.get_xdata().tolist(), ln.get_ydata().tolist()) for ln in open_marks] == \
+        [("o", [10000.0], [600.0]), ("^", [8000.0], [497.0])]
+    assert all(ln.get_markerfacecolor() == "none" for ln in open_marks)
+    assert open_marks[0].get_color() == ax.lines[0].get_color()        # the colour of its cant line
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == ["cant 60 mm", "cant 90 mm", plots.CENSORED_LABELS["stable"],
+                      plots.CENSORED_LABELS["equilibrium_limit"]]
+    assert "lower bound" in legend[2] and "no equilibrium" in legend[3]
+    saved(fig, tmp_path, "vcr_map_censored")
+    fig, ax = plots.plot_critical_speed_map(radii, cants, vcr, limits=np.full((2, 3), np.nan))
+    assert len(ax.lines) == 2 and len(ax.get_legend().get_texts()) == 2   # nothing censored: no extra entry
+    with pytest.raises(ValueError, match="both a critical speed and a limit"):
+        plots.plot_critical_speed_map(radii, cants, vcr, limits=[[500.0, np.nan, 600.0], [np.nan] * 3])
+    with pytest.raises(ValueError, match="kinds: unknown statuses"):
+        plots.plot_critical_speed_map(radii, cants, vcr, limits=limits, kinds=[["critical"] * 3] * 2)
+    with pytest.raises(ValueError, match=r"limits: expected shape"):
+        plots.plot_critical_speed_map(radii, cants, vcr, limits=[[600.0]])
+
+
+def test_percent_change_with_bounds(tmp_path):
+    radii, cants = [6000.0, 8000.0, 10000.0], [0.06, 0.09]
+    change = np.array([[-10.0, -12.0, -14.0], [-9.0, np.nan, -20.0]])
+    bounds = np.array([[0, 0, 1], [0, 0, -1]])
+    fig, ax = plots.plot_percent_change(radii, cants, change, bounds=bounds)
+    lines = [ln for ln in ax.lines if ln.get_label().startswith("cant")]
+    np.testing.assert_array_equal(lines[0].get_ydata(), [-10.0, -12.0, np.nan])   # bounds are not on the line
+    marks = [ln for ln in ax.lines if ln.get_linestyle() == "None"]
+    assert [(m.get_marker(), m.get_xdata().tolist(), m.get_ydata().tolist()) for m in marks] == \
+        [("^", [10000.0], [-14.0]), ("v", [10000.0], [-20.0])]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend[2:] == ["lower bound (wind case censored)", "upper bound (no-wind case censored)"]
+    saved(fig, tmp_path, "percent_bounds")
+    with pytest.raises(ValueError, match="bounds: entries must be"):
+        plots.plot_percent_change(radii, cants, change, bounds=2 * bounds)
+
+
+def test_grouped_bars_hatch_censored_values(tmp_path):
+    series = {"wind none": [405.8, 600.0, 330.4], "wind outer": [311.1, 262.0, 497.0]}
+    censored = {"wind none": [False, True, False], "wind outer": [False, False, True]}
+    fig, ax = plots.plot_grouped_bars(["a", "b", "c"], series, censored=censored)
+    bars = [p for p in ax.patches if p.get_height() > 0]
+    assert [bool(b.get_hatch()) for b in bars] == [False, True, False, False, False, True]
+    labels = [t.get_text() for t in ax.texts]
+    assert labels == ["406", "≥600", "330", "311", "262", "≥497"]
+    assert "censored" in [t.get_text() for t in ax.get_legend().get_texts()][-1]
+    saved(fig, tmp_path, "bars_censored")
+    fig, ax = plots.plot_grouped_bars(["a", "b", "c"], series)
+    assert not any(p.get_hatch() for p in ax.patches) and len(ax.get_legend().get_texts()) == 2
+    with pytest.raises(ValueError, match="censored"):
+        plots.plot_grouped_bars(["a", "b", "c"], series, censored={"wind none": [True]})
+
+
 def test_percent_change(tmp_path):
     radii, cants = [6000.0, 8000.0, 10000.0], [0.06, 0.09, 0.12]
     change = -np.arange(9.0).reshape(3, 3)
@@ -130,6 +189,17 @@ def test_doe_figures_from_paper_table5(tmp_path):
     assert fig2 is fig and ax is ax0 and len(ax.lines) == 1
     np.testing.assert_allclose(ax.lines[0].get_ydata(), res.level_means[0])
     saved(fig, tmp_path, "level_means")
+    fig, ax = plots.plot_doe_ranges([f.label for f in PAPER_TABLE4], res.ranges, note="2 of 25 runs censored")
+    assert ax.get_title() == "2 of 25 runs censored"
+    fig, ax = plots.plot_level_means(wind.levels, res.level_means[0], "wind", censored=[2, 0, 0, 1, 0])
+    open_marks = [ln for ln in ax.lines if ln.get_linestyle() == "None"]
+    assert len(open_marks) == 1 and open_marks[0].get_xdata().tolist() == [-10.7, 5.4]
+    assert [t.get_text() for t in ax.texts] == ["2 censored", "1 censored"]
+    assert "lower bound" in ax.get_legend().get_texts()[0].get_text()
+    fig, ax = plots.plot_level_means(wind.levels, res.level_means[0], "wind", censored=[0] * 5)
+    assert len(ax.lines) == 1 and ax.get_legend() is None
+    with pytest.raises(ValueError, match="censored: expected 5 counts"):
+        plots.plot_level_means(wind.levels, res.level_means[0], "wind", censored=[1, 0])
     with pytest.raises(ValueError, match="ranges: must be finite"):
         plots.plot_doe_ranges(["a", "b"], [1.0, np.nan])
     with pytest.raises(ValueError, match="ranges: expected shape"):
