@@ -116,3 +116,48 @@ def test_doe_cases_errors():
         doe_cases(PAPER_TABLE4, a[:, :5])
     with pytest.raises(ValueError, match=r"column 0 \(wind_speed\) uses level 5, allowed 0..4"):
         doe_cases(PAPER_TABLE4, a + 1)
+
+
+def fake_rows(statuses):
+    """Study rows of the L25 experiment: run k (1-based) critical at 300 + k km/h, or censored at 600 / 450."""
+    rows = []
+    for k, status in enumerate(statuses, start=1):
+        rows.append({"status": status, "critical_speed_kmh": 300.0 + k if status == "critical" else None,
+                     "limit_kmh": {"stable": 600.0, "equilibrium_limit": 450.0}.get(status), "error": None})
+    return rows
+
+
+def experiment(monkeypatch, statuses):
+    import stability.paper as paper
+    monkeypatch.setattr(paper, "run_study", lambda func, cases, **kw: fake_rows(statuses))
+    return paper.orthogonal_experiment("paper_vehicle", {}, progress=False)
+
+
+def test_censored_runs_enter_the_range_analysis_at_their_limit(monkeypatch):
+    statuses = ["critical"] * 25
+    statuses[4], statuses[9] = "stable", "equilibrium_limit"
+    doe = experiment(monkeypatch, statuses)
+    assert doe.censored_runs == [5, 10]
+    expected = np.array([300.0 + k for k in range(1, 26)])
+    expected[4], expected[9] = 600.0, 450.0
+    np.testing.assert_array_equal(doe.response, expected)
+    np.testing.assert_allclose(doe.analysis.ranges, range_analysis(orthogonal_array_l25(), expected, NAMES).ranges)
+    per_level = doe.censored_per_level()
+    assert per_level.shape == (6, 5) and np.all(per_level.sum(axis=1) == 2)
+    assert per_level[0].tolist() == [1, 1, 0, 0, 0]          # runs 5 and 10: wind levels 1 and 2
+    text = doe.censoring_statement()
+    assert "2 of 25 runs are censored" in text and "stable up to v_max: run 5" in text
+    assert "no equilibrium above the limit: run 10" in text and "lower bound" in text
+    assert "lower-bound estimates" not in text               # only a few
+
+
+def test_many_censored_runs_make_the_ranges_lower_bound_estimates(monkeypatch):
+    doe = experiment(monkeypatch, ["stable"] * 4 + ["critical"] * 21)
+    assert "4 of 25 runs are censored" in doe.censoring_statement()
+    assert "lower-bound estimates" in doe.censoring_statement()
+    assert experiment(monkeypatch, ["critical"] * 25).censoring_statement().startswith("All 25 runs")
+
+
+def test_runs_without_a_bound_are_refused(monkeypatch):
+    with pytest.raises(RuntimeError, match=r"runs \[3\] have no critical speed and no lower bound"):
+        experiment(monkeypatch, ["critical"] * 2 + ["unstable_at_v_min"] + ["critical"] * 22)
