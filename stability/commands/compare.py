@@ -5,7 +5,7 @@ import math
 
 from stability import plots
 from stability.cli import CommandResult
-from stability.paper import layout_comparison
+from stability.paper import is_censored, layout_comparison
 from vehicle.model import parse_overrides
 
 from .options import add_model_arguments, add_scan_arguments, add_study_arguments, output_dir
@@ -38,12 +38,15 @@ def run(args) -> CommandResult:
     rows = layout_comparison(args.model, base, layouts, radius, args.cant, args.wind, csv_path=csv_path,
                              jobs=args.jobs, progress=not args.no_progress)
     files = [csv_path]
-    series = {f"wind {w}": [next(r["critical_speed_kmh"] or r["limit_kmh"] or 0.0 for r in rows
-                                 if r["layout"] == layout and r["wind"] == w and not r.get("error")) for layout in layouts]
-              for w in args.wind} if not any(r.get("error") for r in rows) else {}
-    if series:
-        fig, ax = plots.plot_grouped_bars(layouts, series)
-        ax.set_title(f"R {args.radius:g} m, cant {args.cant:g} m (stable cases drawn at their scan limit)")
+    usable = not any(r.get("error") or not (r["status"] == "critical" or is_censored(r)) for r in rows)
+    if usable:
+        def cell(layout, w):
+            r = next(r for r in rows if r["layout"] == layout and r["wind"] == w)
+            return (r["critical_speed_kmh"], False) if r["status"] == "critical" else (r["limit_kmh"], True)
+        series = {f"wind {w}": [cell(layout, w)[0] for layout in layouts] for w in args.wind}
+        flags = {f"wind {w}": [cell(layout, w)[1] for layout in layouts] for w in args.wind}
+        fig, ax = plots.plot_grouped_bars(layouts, series, censored=flags)
+        ax.set_title(f"R {args.radius:g} m, cant {args.cant:g} m")
         fig.savefig(out / "layouts.png", dpi=120)
         files.append(out / "layouts.png")
     lines = [f"{r['layout']:20s} wind {r['wind']:6s} {describe(r)}" for r in rows] + [f"wrote {f}" for f in files]

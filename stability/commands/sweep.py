@@ -3,10 +3,9 @@ from __future__ import annotations
 
 import math
 
-
 from stability import plots
 from stability.cli import CommandResult
-from stability.paper import grid_table, sweep
+from stability.paper import grid_censored, grid_table, is_censored, sweep
 from vehicle.model import parse_overrides
 
 from .options import add_model_arguments, add_scan_arguments, add_study_arguments, output_dir
@@ -52,21 +51,30 @@ def run(args) -> CommandResult:
     if numeric and len(axes) == 3 and len(axes["radius"]) > 1:
         for wind in axes["wind"]:
             table = grid_table(rows, axes["radius"], axes["cant"], wind)
-            fig, ax = plots.plot_critical_speed_map(axes["radius"], axes["cant"], table, v_max=args.v_max)
+            limits, kinds = grid_censored(rows, axes["radius"], axes["cant"], wind)
+            fig, ax = plots.plot_critical_speed_map(axes["radius"], axes["cant"], table, limits=limits, kinds=kinds)
             ax.set_title(f"wind {wind}")
             path = out / f"critical_speed_map_{wind}.png"
             fig.savefig(path, dpi=120)
             files.append(path)
-    lines = [" ".join(f"{k}={r[k]}" for k in axes) + f": {describe(r)}" for r in rows] + [f"wrote {f}" for f in files]
+    lines = [" ".join(f"{k}={r[k]}" for k in axes) + f": {describe(r)}" for r in rows]
+    n = sum(is_censored(r) for r in rows)
+    if n:
+        lines.append(f"{n} of {len(rows)} cases censored: no crossing up to their limit speed (a lower bound of the "
+                     f"critical speed; status and limit_kmh in {csv_path.name})")
+    lines += [f"wrote {f}" for f in files]
     return CommandResult({"axes": axes, "rows": rows, "files": [str(f) for f in files]}, "\n".join(lines), files)
 
 
 def describe(row: dict) -> str:
-    """One study row in words: the critical speed, "stable up to …", or the error."""
+    """One study row in words: the critical speed, "stable up to …", the equilibrium limit, or the error."""
     if row.get("error"):
         return f"error: {row['error']}"
     if row["status"] == "critical":
         return f"{row['critical_speed_kmh']:.2f} km/h ({row['frequency_hz']:.2f} Hz)"
     if row["status"] == "stable":
-        return f"stable up to {row['limit_kmh']:.1f} km/h"
-    return row["status"]
+        return f"stable up to {row['limit_kmh']:.1f} km/h (censored)"
+    if row["status"] == "equilibrium_limit":
+        return (f"no crossing up to {row['limit_kmh']:.1f} km/h (equilibrium limit: {row.get('limit_reason')}; "
+                "censored)")
+    return "unstable at v_min (lower --v-min)" if row["status"] == "unstable_at_v_min" else row["status"]
