@@ -190,3 +190,45 @@ def test_she_nan_load_is_not_hidden():
 def test_she_bad_mu(mu):
     with pytest.raises(ValueError, match="mu"):
         she_saturation(1.0, 1.0, 0.0, N, mu)
+
+
+def test_wheel_rail_element_float_kernel_equals_the_vectorised_formulas():
+    """The element's float-arithmetic kernel against an independent assembly from this module's
+    vectorised creepages / linear forces / SHE and Exudyn's rotation utilities, at random states of
+    a wheelset on a curve with profile contact (creepages, forces, generalised forces to 1e-10)."""
+    from exudyn.rigidBodyUtilities import RotXYZ2G, RotXYZ2RotationMatrix
+
+    from vehicle.builder import build
+    from vehicle.model import load_model
+    from vehicle.spec import Track
+    from wheelrail.creep import creepages, linear_creep_forces, she_saturation
+
+    built = build(load_model("paper_vehicle").spec, Track(radius=3000.0, direction="left", cant=0.05))
+    built.set_operating_point(80.0)
+    rng = np.random.default_rng(7)
+    for name, element in built.wheel_rail.items():
+        for _ in range(5):
+            q = rng.normal(0.0, [1e-3, 3e-3, 1e-4, 2e-3, 1e-3, 2e-3])
+            q[2] = -4e-5 + rng.normal(0.0, 5e-6)
+            q_t = rng.normal(0.0, [0.01, 0.05, 0.01, 0.02, 0.01, 0.05])
+            w = element.evaluate(q, q_t)
+            c, s = np.cos(element.heading), np.sin(element.heading)
+            Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            angles = [q[3], q[4], element.heading + q[5]]
+            A = Rz.T @ RotXYZ2RotationMatrix(angles)
+            G = RotXYZ2G(angles)
+            omega = Rz.T @ (G @ q_t[3:6])
+            g = element.nonlinear(w.y)
+            arm_y = g[[element.column("arm_y", 0), element.column("arm_y", 1)]]
+            xi = creepages(80.0, element.curvature, w.r, element.table.r0, np.abs(arm_y), w.delta,
+                           -s * q_t[0] + c * q_t[1], omega[0], np.arctan2(A[1, 0], A[0, 0]), omega[2])
+            np.testing.assert_allclose(np.stack([w.creepage_x, w.creepage_y, w.spin]), np.stack(xi), rtol=1e-10, atol=1e-14)
+            N = w.N
+            assert np.all(N > 1e3)  # both wheels in contact
+            k = {n: g[[element.column(n, 0), element.column(n, 1)]] for n in ("k11", "k22", "k23", "k33")}
+            load = np.cbrt(N)
+            F = linear_creep_forces(*xi, k["k11"] * load**2, k["k22"] * load**2, k["k23"] * N, k["k33"] * N * load)
+            Fx, Fy, Mz, _ = she_saturation(*F, N, element.creep.mu)
+            np.testing.assert_allclose(np.stack([w.Fx, w.Fy_creep, w.Mz_spin]), np.stack([Fx, Fy, Mz]), rtol=1e-10, atol=1e-6)
+            generalized = np.concatenate([Rz @ w.force, G.T @ (Rz @ w.moment)])
+            np.testing.assert_allclose(element.generalized_forces(q, q_t), generalized, rtol=1e-12, atol=1e-9)

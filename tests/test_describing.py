@@ -93,20 +93,22 @@ def test_quasi_linear_functions_keep_the_value_and_take_the_gain(vehicle):
     name, element = next(iter(built.wheel_rail.items()))
     y0, A = point.contact.wheelsets[0]["y"], 3e-3
     gain = element.describing_gains(y0, A)
+    nonlinear = element.geometry
     with element.quasi_linear(y0, A):
         np.testing.assert_array_equal(element.geometry(y0), element.nonlinear(y0))
-        np.testing.assert_allclose(element.geometry(y0 + 1e-4) - element.geometry(y0), 1e-4 * gain, rtol=1e-9,
-                                   atol=1e-15)
-    assert element.geometry is element.nonlinear
+        np.testing.assert_allclose(np.subtract(element.geometry(y0 + 1e-4), element.geometry(y0)), 1e-4 * gain,
+                                   rtol=1e-9, atol=1e-15)
+    assert element.geometry is nonlinear
 
 
 def test_quasi_linear_functions_are_restored_after_an_error(vehicle):
     built, _ = vehicle
     element = next(iter(built.wheel_rail.values()))
+    nonlinear = element.geometry
     with pytest.raises(RuntimeError):
         with element.quasi_linear(0.0, 3e-3):
             raise RuntimeError("inside")
-    assert element.geometry is element.nonlinear
+    assert element.geometry is nonlinear
 
 
 def test_amplitude_beyond_the_table_is_refused(vehicle):

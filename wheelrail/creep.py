@@ -54,6 +54,16 @@ def linear_creep_forces(xi_x, xi_y, xi_sp, f11, f22, f23, f33):
     return -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
 
 
+def she_factor(F: float, N: float, mu: float) -> float:
+    """The Shen–Hedrick–Elkins factor eps of she_saturation for one contact, in float arithmetic:
+    F = |(Fx, Fy)| (N) of the linear creep forces, N the normal load (N), mu > 0."""
+    if N <= 0.0:
+        return 0.0
+    beta = F / (mu * N)
+    bc = min(beta, 3.0)
+    return (1.0 + bc * (bc / 27.0 - 1.0 / 3.0)) * (3.0 / max(beta, 3.0))
+
+
 def she_saturation(Fx, Fy, Mz, N, mu):
     """Shen–Hedrick–Elkins saturation of linear creep forces (paper eqs. 12–15).
 

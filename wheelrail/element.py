@@ -15,15 +15,16 @@ searches for the contact point.
 """
 from __future__ import annotations
 
+import bisect
+import math
 from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 from exudyn.itemInterface import ObjectGenericODE2
-from exudyn.rigidBodyUtilities import RotXYZ2G, RotXYZ2RotationMatrix
 
 from .contact import ContactTable
-from .creep import creepages, linear_creep_forces, she_saturation
+from .creep import she_factor
 from .describing import describing_gain
 from .hertz import hertz_constants, relative_curvatures
 from .kalker import creep_coefficients
@@ -105,9 +106,9 @@ class WheelRailElement:
     reference position (rad; its node's reference yaw); spin_inertia: I_wy (kg·m²); variables: the
     ``mbs.variables`` dict holding the speed 'V' (m/s).
 
-    ``geometry`` is the function y → contact columns (PER_WHEEL, POSE) that ``evaluate`` uses: the
-    splines of ``table`` (``nonlinear``), or inside ``quasi_linear(y0, A)`` its quasi-linear
-    replacement for a linearization.
+    ``geometry`` is the function y → contact columns (PER_WHEEL, POSE; a list of floats) that
+    ``evaluate`` uses: the splines of ``table`` (``nonlinear``, vectorised, as a ScalarSpline), or
+    inside ``quasi_linear(y0, A)`` its quasi-linear replacement for a linearization.
     """
 
     def __init__(self, table: ContactTable, creep: CreepOptions, curvature: float, heading: float,
@@ -120,7 +121,9 @@ class WheelRailElement:
         c, s = np.cos(heading), np.sin(heading)
         self.to_global = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.nonlinear = table.spline_of(self.columns(table))
-        self.geometry = self.nonlinear
+        self._scalar = ScalarSpline(self.nonlinear)
+        self.geometry = self._scalar
+        self._cos_heading, self._sin_heading = math.cos(heading), math.sin(heading)
         self._rigid_geometry = None
         self.y_range = (table.y[0], table.y[-1])
 
@@ -161,12 +164,11 @@ class WheelRailElement:
     def quasi_linear(self, y0: float, amplitude: float):
         """Within the block the element's contact functions are quasi-linear about y0 (m): the value
         of the equilibrium's table at y0 and the describing-function slope at amplitude A (m)."""
-        value, gain = self.nonlinear(y0), self.describing_gains(y0, amplitude)
-        self.geometry = lambda y: value + gain * (y - y0)
+        self.geometry = QuasiLinear(self.nonlinear(y0), self.describing_gains(y0, amplitude), y0)
         try:
             yield
         finally:
-            self.geometry = self.nonlinear
+            self.geometry = self._scalar
 
     def conicities(self, y0: float, amplitude: float) -> tuple[float, float | None]:
         """(local, describing) conicity at y0 (m): ½·dΔr/dy of the equilibrium's table and ½·N_Δr(y0, A)
@@ -179,70 +181,108 @@ class WheelRailElement:
             return local, None
         return local, 0.5 * float(gain[0] - gain[1])
 
-    def rotation_G(self, q) -> np.ndarray:
-        """G(θ) of the node's Tait–Bryan angles θ (reference yaw = heading): ω_global = G·θ̇."""
-        return RotXYZ2G([q[3], q[4], self.heading + q[5]])
+    def evaluate(self, q, q_t) -> WheelForces:
+        """All per-wheel results for node coordinates q (displacements) and velocities q_t."""
+        y, wheels, force, moment, _ = self._kernel(q, q_t)
+        per_wheel = [np.array(v) for v in zip(*wheels)]
+        return WheelForces(y, *per_wheel, np.array(force), np.array(moment))
 
-    def evaluate(self, q, q_t, G=None) -> WheelForces:
-        """All per-wheel results for node coordinates q (displacements) and velocities q_t
-        (G: rotation_G(q) when the caller has it already)."""
-        V = self.variables["V"]
-        c, s = self.to_global[0, 0], self.to_global[1, 0]
-        y = -s * q[0] + c * q[1]
-        y_t = -s * q_t[0] + c * q_t[1]
+    def generalized_forces(self, q, q_t) -> list[float]:
+        """Generalised forces on the node's coordinates (x, y, z, rx, ry, rz): the force in the
+        global frame and G(θ)ᵀ·M for the Tait–Bryan angles θ (ω_global = G·θ̇)."""
+        return self._kernel(q, q_t)[4]
+
+    def _kernel(self, q, q_t):
+        """The element in float arithmetic (2-element numpy arrays cost ~10× more in overhead than the
+        arithmetic): (y, per-wheel tuples in WheelForces order, force and moment in the wheelset's
+        track frame, generalised forces)."""
+        V, kappa, r0 = self.variables["V"], self.curvature, self.table.r0
+        ch, sh = self._cos_heading, self._sin_heading
+        y = -sh * q[0] + ch * q[1]
+        y_t = -sh * q_t[0] + ch * q_t[1]
         lo, hi = self.y_range
         if not lo <= y <= hi:
             self.out_of_range = y
             y = min(max(y, lo), hi)
-        rot = np.array([q[3], q[4], self.heading + q[5]])
-        A = self.to_global.T @ RotXYZ2RotationMatrix(rot)
-        roll, yaw = np.arctan2(A[2, 1], A[2, 2]), np.arctan2(A[1, 0], A[0, 0])
-        G = self.rotation_G(q) if G is None else G
-        omega = self.to_global.T @ (G @ np.asarray(q_t[3:6]))
+        ca, sa, cb, sb = math.cos(q[3]), math.sin(q[3]), math.cos(q[4]), math.sin(q[4])
+        cc, sc = math.cos(self.heading + q[5]), math.sin(self.heading + q[5])
+        # R = Rx(θ1)·Ry(θ2)·Rz(θ3) seen from the track frame (a turn by −heading about z)
+        R00, R10 = cb * cc, ca * sc + sa * sb * cc
+        roll = math.atan2(sa * cc + ca * sb * sc, ca * cb)
+        yaw = math.atan2(-sh * R00 + ch * R10, ch * R00 + sh * R10)
+        w0, w1, w2 = q_t[3] + sb * q_t[5], ca * q_t[4] - sa * cb * q_t[5], sa * q_t[4] + ca * cb * q_t[5]
+        roll_rate, yaw_rate = ch * w0 + sh * w1, w2
         g = self.geometry(y)
-        r, delta, arm_y, arm_z, c_h, k11, k22, k23, k33 = g[:2 * len(PER_WHEEL)].reshape(len(PER_WHEEL), 2)
-        roll_r, z_r = g[2 * len(PER_WHEEL):]
-        cos_d, sin_d = np.cos(delta), np.sin(delta)
-        penetration = -((q[2] - z_r) + arm_y * (roll - roll_r)) * cos_d
-        N = c_h * np.maximum(penetration, 0.0) ** 1.5
-        if self.creep.kind == "kalker":
-            load = np.cbrt(N)
-            f11, f22, f23, f33 = k11 * load**2, k22 * load**2, k23 * N, k33 * N * load
-        else:
-            f11, f22 = np.full(2, self.creep.f11), np.full(2, self.creep.f22)
-            f23 = f33 = np.zeros(2)
-        xi_x, xi_y, xi_sp = creepages(V, self.curvature, r, self.table.r0, np.abs(arm_y), delta,
-                                      y_t, omega[0], yaw, omega[2])
-        Fx, Fy, Mz = linear_creep_forces(xi_x, xi_y, xi_sp, f11, f22, f23, f33)
-        eps = np.ones(2)
-        if self.creep.saturation:
-            Fx, Fy, Mz, eps = she_saturation(Fx, Fy, Mz, N, self.creep.mu)
-        # contact normal n = (0, −σ sin δ, cos δ) and lateral tangent t = (0, cos δ, σ sin δ)
-        lateral = Fy * cos_d - SIDE * N * sin_d
-        vertical = SIDE * Fy * sin_d + N * cos_d
-        force = np.array([Fx.sum(), lateral.sum(), vertical.sum()])
-        spin_rate = V / self.table.r0
-        moment = np.array([
-            np.sum(arm_y * vertical - arm_z * lateral) + self.spin_inertia * spin_rate * (omega[2] + V * self.curvature),
-            np.sum(arm_z * Fx - SIDE * Mz * sin_d),
-            np.sum(-arm_y * Fx + Mz * cos_d) - self.spin_inertia * spin_rate * omega[0],
-        ])
-        return WheelForces(y, N, Fx, Fy, lateral, vertical, Mz, xi_x, xi_y, xi_sp, delta, r, eps,
-                           penetration, force, moment)
+        roll_r, z_r = g[18], g[19]
+        yaw_curv = kappa + yaw_rate / V
+        lateral_creep = (y_t + r0 * roll_rate) / V - yaw
+        creep = self.creep
+        wheels, F0, F1, F2, M0, M1, M2 = [], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        for side, sigma in ((0, 1.0), (1, -1.0)):
+            r, delta, arm_y, arm_z, c_h, k11, k22, k23, k33 = g[side:18:2]
+            cos_d, sin_d = math.cos(delta), math.sin(delta)
+            penetration = -((q[2] - z_r) + arm_y * (roll - roll_r)) * cos_d
+            N = c_h * penetration**1.5 if penetration > 0.0 else 0.0
+            if creep.kind == "kalker":
+                load = N ** (1.0 / 3.0)
+                f11, f22, f23, f33 = k11 * load * load, k22 * load * load, k23 * N, k33 * N * load
+            else:
+                f11, f22, f23, f33 = creep.f11, creep.f22, 0.0, 0.0
+            xi_x = (r0 - r) / r0 - sigma * abs(arm_y) * yaw_curv
+            xi_y = lateral_creep * cos_d
+            xi_sp = yaw_curv * cos_d - sigma * sin_d / r0
+            Fx, Fy, Mz = -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
+            eps = 1.0
+            if creep.saturation:
+                eps = she_factor(math.hypot(Fx, Fy), N, creep.mu)
+                Fx, Fy, Mz = eps * Fx, eps * Fy, eps * Mz
+            # contact normal n = (0, −σ sin δ, cos δ) and lateral tangent t = (0, cos δ, σ sin δ)
+            lateral = Fy * cos_d - sigma * N * sin_d
+            vertical = sigma * Fy * sin_d + N * cos_d
+            F0, F1, F2 = F0 + Fx, F1 + lateral, F2 + vertical
+            M0 += arm_y * vertical - arm_z * lateral
+            M1 += arm_z * Fx - sigma * Mz * sin_d
+            M2 += -arm_y * Fx + Mz * cos_d
+            wheels.append((N, Fx, Fy, lateral, vertical, Mz, xi_x, xi_y, xi_sp, delta, r, eps, penetration))
+        gyro = self.spin_inertia * V / r0
+        M0 += gyro * (yaw_rate + V * kappa)
+        M2 -= gyro * roll_rate
+        m0, m1 = ch * M0 - sh * M1, sh * M0 + ch * M1     # moment in the global frame
+        generalized = [ch * F0 - sh * F1, sh * F0 + ch * F1, F2,
+                       m0, ca * m1 + sa * M2, sb * m0 - sa * cb * m1 + ca * cb * M2]
+        return y, wheels, (F0, F1, F2), (M0, M1, M2), generalized
 
-    def generalized_forces(self, q, q_t) -> np.ndarray:
-        """Generalised forces on the node's coordinates (x, y, z, rx, ry, rz): the force in the
-        global frame and G(θ)ᵀ·M for the Tait–Bryan angles."""
-        G = self.rotation_G(q)
-        w = self.evaluate(q, q_t, G)
-        return np.concatenate([self.to_global @ w.force, G.T @ (self.to_global @ w.moment)])
+
+class ScalarSpline:
+    """A PPoly of the contact columns evaluated at one y (m) as a list of floats (a few µs, where the
+    PPoly's own call costs ~30 µs); right-continuous at breakpoints like the PPoly."""
+
+    def __init__(self, spline):
+        self.x = spline.x.tolist()
+        self.coefficients = np.ascontiguousarray(np.moveaxis(spline.c, 0, -1))   # (pieces, columns, 4)
+        self.last = len(self.x) - 2
+
+    def __call__(self, y: float) -> list[float]:
+        i = min(max(bisect.bisect_right(self.x, y) - 1, 0), self.last)
+        d = y - self.x[i]
+        return (self.coefficients[i] @ (d * d * d, d * d, d, 1.0)).tolist()
+
+
+class QuasiLinear:
+    """The affine contact columns value + gain·(y − y0) (lists of floats, like ScalarSpline)."""
+
+    def __init__(self, value, gain, y0: float):
+        self.value, self.gain, self.y0 = np.asarray(value), np.asarray(gain), y0
+
+    def __call__(self, y: float) -> list[float]:
+        return (self.value + self.gain * (y - self.y0)).tolist()
 
 
 def add_wheel_rail_element(mbs, node: int, element: WheelRailElement) -> int:
     """Add ``element`` as an ObjectGenericODE2 on the wheelset node; returns the object number."""
 
     def force(mbs_, t, item, q, q_t):
-        return element.generalized_forces(q, q_t).tolist()
+        return element.generalized_forces(q, q_t)
 
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=[node], massMatrix=np.zeros((6, 6)),
                                            forceUserFunction=force))
