@@ -33,9 +33,9 @@ def plot_max_real(curves: Mapping[str, tuple], ax=None):
         v0 = _zero_crossings(v, r)
         if v0.size:
             ax.plot(v0, np.zeros_like(v0), "o", mfc="none", color=line.get_color(), label="_nolegend_")
-            for x in v0:
-                ax.annotate(f"{x:.1f}", (x, 0.0), xytext=(3, 5), textcoords="offset points", fontsize=8,
-                            color=line.get_color())
+            for j, x in enumerate(v0):   # staggered, so that close crossings stay legible
+                ax.annotate(f"{x:.1f}", (x, 0.0), xytext=(3, 5 + 10 * (j % 3)), textcoords="offset points",
+                            fontsize=8, color=line.get_color())
     ax.set(xlabel=SPEED_LABEL, ylabel="max Re λ (1/s)")
     ax.legend()
     return fig, ax
