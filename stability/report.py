@@ -1,4 +1,10 @@
-"""report.md of ``railhunt reproduce``: each result beside the paper's, with the differences stated."""
+"""report.md of ``railhunt reproduce``: each result beside the paper's, with the differences stated.
+
+One function per section; each takes the study results and ``files`` (the outputs actually written,
+relative to the report: 'figures/x.png', 'tables/y.csv') and cites only those. Censored responses
+(no crossing up to the scan limit, or no equilibrium above a speed) are always shown as such, never
+as a number without its qualification.
+"""
 from __future__ import annotations
 
 import datetime
@@ -8,7 +14,8 @@ import numpy as np
 
 from .doe import PAPER_TABLE5_RESULTS, range_analysis
 from .modes import relative_change
-from .paper import PAPER_CHANGE_PERCENT, PAPER_CRITICAL_KMH, WINDS, grid_table, percent_change
+from .paper import (PAPER_CHANGE_PERCENT, PAPER_CRITICAL_KMH, WINDS, grid_censored, grid_table, percent_change,
+                    percent_change_bounds)
 
 
 def _f(value, fmt="{:.1f}", missing="—"):
@@ -19,96 +26,258 @@ def _table(header, rows) -> list[str]:
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(map(str, r)) + " |" for r in rows]
 
 
-def _monotone(a: np.ndarray, axis: int) -> tuple[int, int]:
-    """(increasing lines, lines with data) of a 2-D table along ``axis``."""
-    lines = np.moveaxis(a, axis, -1)
-    ok = [np.all(np.diff(line) > 0) for line in lines if np.all(np.isfinite(line))]
-    return sum(ok), len(ok)
+def _cite(files: set[str], kind: str, names, why_missing: str = "") -> str:
+    """'Figures: `a`, `b`.' for the files that were written, and which were not (and why)."""
+    written = [n for n in names if n in files]
+    missing = [n for n in names if n not in files]
+    text = f"{kind}: " + ", ".join(f"`{n}`" for n in written) + "." if written else f"{kind}: none."
+    if missing:
+        text += " Not written: " + ", ".join(f"`{n}`" for n in missing) + (f" ({why_missing})" if why_missing else "") + "."
+    return text
 
 
-def write_report(path: Path, *, conditions, cone, grid, doe, layouts, plan, quick, timings, machine, parameters) -> Path:
-    L = [f"# railhunt reproduce — {'quick' if quick else 'full'} run", "",
-         f"{datetime.date.today().isoformat()}, {machine}. Figures in `figures/`, tables in `tables/`, "
-         "study logs (resumable) in `cases/`.", "",
-         "The default model (`models/paper_vehicle.py`) is **not the paper's vehicle**: the paper does not list "
-         "its parameters. It combines a published 17-DOF high-speed vehicle (source A, MPE 2019) with the paper's own "
-         "nominal primary longitudinal stiffness and damper coefficients (its Table 4, level 3), S1002 wheels on "
-         "UIC60 1:40 rails, and a **representative** aerodynamic coefficient table (no open wind-tunnel table of a "
-         "high-speed head car exists; the paper's coefficients are unpublished). Nothing was tuned to the paper's "
-         "numbers, so agreement is expected in trends and magnitudes, not in digits.", "",
-         f"DOF set `{parameters['dof_set']}`, contact `{parameters['contact']}`, creep `{parameters['creep']}`, "
-         f"saturation {parameters['saturation']}, μ = {parameters['mu']}.", ""]
+def status_text(row: dict, fmt: str = "{:.1f}") -> str:
+    """A study row's answer in words: the critical speed, or what bounds it (censored), or the failure."""
+    if row.get("error"):
+        return f"failed ({row['error']})"
+    status = row.get("status")
+    if status == "critical":
+        return _f(row.get("critical_speed_kmh"), fmt)
+    if status == "stable":
+        return f"stable up to {_f(row.get('limit_kmh'), '{:.0f}')} (censored)"
+    if status == "equilibrium_limit":
+        return f"≥ {_f(row.get('limit_kmh'))}: no equilibrium above (censored)"
+    return "unstable at v_min"
 
-    # 1. three wind conditions
-    calm = conditions["none"].critical_speed_kmh
-    rows = []
-    for name, c in conditions.items():
-        v = c.critical_speed_kmh
-        ours_change = None if v is None or calm is None or name == "none" else float(percent_change(v, calm))
-        rows.append([name, _f(v, "{:.2f}"), _f(c.run.result.frequency_hz, "{:.2f}"), f"{PAPER_CRITICAL_KMH[name]:.1f}",
-                     _f(ours_change, "{:+.2f} %"), _f(PAPER_CHANGE_PERCENT.get(name), "{:+.2f} %")])
-    L += ["## 1. Critical speed in three wind conditions (R = 6000 m, cant 0.06 m, wind 10.7 m/s; paper Fig. 4)", ""]
-    L += _table(["wind", "ours (km/h)", "hunting frequency (Hz)", "paper (km/h)", "ours vs no wind", "paper vs no wind"], rows)
-    outer, inner = conditions["outer"].critical_speed_kmh, conditions["inner"].critical_speed_kmh
-    if None not in (calm, outer, inner):
-        def effect(v, name, paper_sign):
-            ours = "lowers" if v < calm else "raises"
-            return f"wind towards the {name} rail {ours} it ({'as' if (v < calm) == (paper_sign < 0) else 'unlike'} the paper)"
-        L += ["", f"Here {effect(outer, 'outer', -1)}, and {effect(inner, 'inner', +1)}."]
-    L += ["", "Where the wheelsets sit at the critical speed, and the local conicity ½·dΔr/dy that the "
-          "linearization sees there:", ""]
-    L += _table(["wind", *[f"wheelset {k}: y (mm), conicity" for k in range(1, 5)]],
-                [[k, *[f"{y * 1e3:+.2f}, {c:.3f}" for y, c in c_.wheelset_positions().values()]]
-                 for k, c_ in conditions.items()])
+
+def _grid_cell(vcr: float, limit: float, kind) -> str:
+    if np.isfinite(vcr):
+        return f"{vcr:.1f}"
+    if np.isfinite(limit):
+        return f"≥{limit:.0f} {'s' if kind == 'stable' else 'e'}"
+    return "failed"
+
+
+def write_report(path: Path, *, conditions, compare, cone, grid, doe, layouts, plan, quick, timings, machine,
+                 parameters, files: set[str]) -> Path:
+    L = _header(quick, machine, parameters)
+    L += _linearization_section(conditions, compare)
+    L += _conditions_section(conditions, compare, cone, files)
+    L += _grid_section(grid, plan, files)
+    L += _modes_section(conditions, files)
+    L += _doe_section(doe, files)
+    L += _layout_section(layouts, files)
+    L += ["## Timings", ""] + [f"* {k}: {v:.1f} s" for k, v in timings.items()] + [""]
+    L += _differences()
+    path.write_text("\n".join(L))
+    return path
+
+
+def _header(quick, machine, parameters) -> list[str]:
+    return [f"# railhunt reproduce — {'quick' if quick else 'full'} run", "",
+            f"{datetime.date.today().isoformat()}, {machine}. Figures in `figures/`, tables in `tables/`, "
+            "study logs (resumable) in `cases/`.", "",
+            "The default model (`models/paper_vehicle.py`) is **not the paper's vehicle**: the paper does not list "
+            "its parameters. It combines a published 17-DOF high-speed vehicle (source A, MPE 2019) with the paper's "
+            "own nominal primary longitudinal stiffness and damper coefficients (its Table 4, level 3), S1002 wheels "
+            "on UIC60 1:40 rails, and a **representative** aerodynamic coefficient table (no open wind-tunnel table "
+            "of a high-speed head car exists; the paper's coefficients are unpublished). Nothing was tuned to the "
+            "paper's numbers, so agreement is expected in trends and magnitudes, not in digits.", "",
+            f"DOF set `{parameters['dof_set']}`, contact `{parameters['contact']}`, creep `{parameters['creep']}`, "
+            f"saturation {parameters['saturation']}, μ = {parameters['mu']}.", "",
+            "**Censored responses.** A case with no crossing of the stability boundary up to the top of its speed "
+            "scan (*stable up to v_max*) or whose equilibrium ends below it (*no equilibrium above*, e.g. at flange "
+            "contact) has no critical speed: the speed reached is only a lower bound of it. Such cases are marked "
+            "everywhere — `status` and `limit_kmh` columns in the tables, open markers or hatched bars in the "
+            "figures, “≥” here.", ""]
+
+
+def _linearization_section(conditions, compare) -> list[str]:
+    mode, amplitude = conditions["none"].linearization
+    other = compare["none"].linearization[0]
+    L = ["## Contact linearization", ""]
+    if mode == "describing":
+        L += [f"Every study below linearizes the wheel–rail contact by a **describing function at amplitude "
+              f"A = {amplitude:g} mm** (`contact_linearization=describing`, `contact_amplitude={amplitude / 1e3:g}`): "
+              "about each wheelset's equilibrium shift the contact functions take the first-harmonic gain of a "
+              "motion of that amplitude as their slope. The S1002/UIC60 1:40 contact's local conicity jumps from "
+              "about 0.1 to more than 1 within fractions of a millimetre near the equilibrium, so a local slope makes "
+              "the answer depend on where exactly the equilibrium sits — on the scan step and on the virtual "
+              "penetration of the quasi-elastic table. Railway practice quasi-linearizes at a stated amplitude "
+              "instead (EN 15302 equivalent conicity; the 3 mm of EN 14363 / UIC 518). The **local** slope at the "
+              f"equilibrium (`contact_linearization={other}`), the paper's literal method, is kept for comparison "
+              "beside it in table 1."]
+    else:
+        L += [f"Every study below uses the **{mode}** contact linearization (set by `--set contact_linearization="
+              f"{mode}`); the default describing function is run beside it for the three wind conditions (table 1)."]
+    spread = compare if other == "local" else conditions
+    lo_hi = [v for w in spread["none"].local_conicity_spread().values() for v in w]
+    L += ["", f"Measured in this run ({'local' if other == 'local' else mode} linearization, no wind, at the reported "
+          f"speed): within ±0.5 mm of each wheelset's equilibrium the local conicity ½·dΔr/dy of the contact table "
+          f"ranges over {min(lo_hi):.3g} … {max(lo_hi):.3g}.", ""]
+    return L
+
+
+def _condition_cells(c) -> list[str]:
+    r = c.row()
+    return [status_text(r, "{:.2f}"), r["status"], _f(r["frequency_hz"], "{:.2f}")]
+
+
+def _change(conditions, name):
+    v, calm = conditions[name].critical_speed_kmh, conditions["none"].critical_speed_kmh
+    return None if v is None or calm is None or name == "none" else float(percent_change(v, calm))
+
+
+def _conditions_section(conditions, compare, cone, files) -> list[str]:
+    lin = {"describing": f"describing {conditions['none'].linearization[1]:g} mm", "local": "local"}
+    a, b = lin[conditions["none"].linearization[0]], lin[compare["none"].linearization[0]]
+    L = ["## 1. Critical speed in three wind conditions (R = 6000 m, cant 0.06 m, wind 10.7 m/s; paper Fig. 4)", ""]
+    L += _table(["wind", f"{a} (km/h)", "status", "Hz", f"{b} (km/h)", "status", "Hz", "paper (km/h)",
+                 f"{a} vs no wind", f"{b} vs no wind", "paper vs no wind"],
+                [[name, *_condition_cells(c), *_condition_cells(compare[name]), f"{PAPER_CRITICAL_KMH[name]:.1f}",
+                  _f(_change(conditions, name), "{:+.2f} %"), _f(_change(compare, name), "{:+.2f} %"),
+                  _f(PAPER_CHANGE_PERCENT.get(name), "{:+.2f} %")] for name, c in conditions.items()])
+    reasons = [f"* {label}, wind {name}: {c.limit_reason}" for label, conds in ((a, conditions), (b, compare))
+               for name, c in conds.items() if c.status == "equilibrium_limit"]
+    if reasons:
+        L += ["", "Why the equilibrium ends:", ""] + reasons
+    L += [""] + [_wind_effect(conds, label) for label, conds in ((a, conditions), (b, compare))]
+    L += ["", f"Where the wheelsets sit at the reported speed ({a}; the critical speed, or the highest speed examined "
+          "when censored): lateral shift y, the local conicity ½·dΔr/dy of the contact table there and the "
+          "describing conicity at the amplitude:", ""]
+    L += _table(["wind", *[f"wheelset {k}: y (mm), local, describing" for k in range(1, 5)]],
+                [[k, *[f"{w['y'] * 1e3:+.2f}, {w['local']:.3f}, {_f(w['describing'], '{:.3f}')}"
+                       for w in c.wheelset_positions().values()]] for k, c in conditions.items()])
     fo, fn, fi = (conditions[k].run.result.frequency_hz for k in ("outer", "none", "inner"))
     if None not in (fo, fn, fi):
-        L += [f"Hunting frequency at the critical speed: outer {fo:.3f} Hz, none {fn:.3f} Hz, inner {fi:.3f} Hz "
-              f"(paper: lower with outer wind, higher with inner wind — "
+        L += ["", f"Hunting frequency at the critical speed ({a}): outer {fo:.3f} Hz, none {fn:.3f} Hz, inner "
+              f"{fi:.3f} Hz (paper: lower with outer wind, higher with inner wind — "
               f"{'same' if fo < fn < fi else 'different'} here)."]
     conicity, cone_conditions = cone
     L += ["", f"The same three conditions with the profiles replaced by cones of their EN 15302 equivalent conicity "
           f"at 3 mm (tanγe = {conicity:.3f}, rigid contact) — a textbook contact without two-point contact zones:", ""]
-    L += _table(["wind", "critical speed (km/h)", "frequency (Hz)"],
-                [[k, _f(c.critical_speed_kmh, "{:.2f}"), _f(c.run.result.frequency_hz, "{:.2f}")]
-                 for k, c in cone_conditions.items()])
-    L += ["", "With the profiles, the linearization sees the local conicity at each wheelset's equilibrium "
-          "position (table above); near the tread and flange-root transitions of S1002/UIC60 1:40 it changes "
-          "within fractions of a millimetre, so narrow instability windows appear and a coarse speed scan can "
-          "step over them (scan steps: see tables/max_real_part_scan.csv).", "",
-          "Figures: `fig04a_max_real_part.png`, `fig04b_root_locus.png`.", ""]
+    L += _table(["wind", "critical speed (km/h)", "status", "frequency (Hz)"],
+                [[k, *_condition_cells(c)] for k, c in cone_conditions.items()])
+    L += ["", _cite(files, "Figures", ["figures/fig04a_max_real_part.png",
+                                       f"figures/fig04a_max_real_part_{compare['none'].linearization[0]}.png",
+                                       "figures/fig04b_root_locus.png"]),
+          _cite(files, "Tables", ["tables/critical_speeds_R6000_h0.06.csv", "tables/max_real_part_scan.csv"]), ""]
+    return L
 
-    # 2. grid
+
+def _wind_effect(conditions, label: str) -> str:
+    calm, outer, inner = (conditions[k].critical_speed_kmh for k in ("none", "outer", "inner"))
+    if None in (calm, outer, inner):
+        missing = [k for k in ("none", "outer", "inner") if conditions[k].critical_speed_kmh is None]
+        return (f"{label}: the wind effect cannot be stated as a change of the critical speed — no critical speed "
+                f"with wind {', '.join(missing)} (censored or failed, see the table).")
+
+    def effect(v, name, paper_sign):
+        ours = "lowers" if v < calm else "raises"
+        return f"wind towards the {name} rail {ours} it ({'as' if (v < calm) == (paper_sign < 0) else 'unlike'} the paper)"
+    return f"{label}: {effect(outer, 'outer', -1)}, and {effect(inner, 'inner', +1)}."
+
+
+def rising(values, limits) -> bool | None:
+    """Whether a line of critical speeds rises strictly, given censored entries (NaN value, finite limit:
+    a lower bound) and failed ones (both NaN): True or False when the data decide it, None when not."""
+    verdict = True
+    for (v0, l0), (v1, l1) in zip(zip(values, limits), list(zip(values, limits))[1:]):
+        if np.isfinite(v0) and np.isfinite(v1):
+            if v1 <= v0:
+                return False
+        elif np.isfinite(v0) and np.isfinite(l1):
+            verdict = verdict if l1 > v0 else None
+        elif np.isfinite(l0) and np.isfinite(v1):
+            if v1 <= l0:
+                return False
+            verdict = None
+        else:
+            verdict = None
+    return verdict
+
+
+def _trend(tables, limits, axis: int, what: str) -> str:
+    """'Critical speed rising with radius at fixed cant: k of n lines …' or why it cannot be said."""
+    def lines(a):  # (n_cant, n_radius): axis 1 → one line per cant, axis 0 → one per radius
+        return a if axis == 1 else a.T
+    if lines(tables["none"]).shape[1] < 2:
+        return f"Critical speed rising with {what}: could not be determined — the grid has only one {what.split()[0]}."
+    verdicts = [rising(v, lim) for w in WINDS for v, lim in zip(lines(tables[w]), lines(limits[w]))]
+    judged = [v for v in verdicts if v is not None]
+    open_ = len(verdicts) - len(judged)
+    if not judged:
+        return (f"Critical speed rising with {what}: could not be determined — none of the {len(verdicts)} lines "
+                "has enough critical speeds (each has censored or failed values that leave the order open).")
+    text = f"Critical speed rising with {what}: {sum(judged)} of {len(judged)} lines"
+    if open_:
+        text += f" ({open_} more undetermined: censored or failed values leave the order open)"
+    return text + " (paper: always)."
+
+
+def _grid_section(grid, plan, files) -> list[str]:
     tables = {w: grid_table(grid, plan.radii, plan.cants, w) for w in WINDS}
-    L += ["## 2. Critical speed against curve radius and cant (paper Figs. 5–9)", ""]
+    cens = {w: grid_censored(grid, plan.radii, plan.cants, w) for w in WINDS}
+    limits = {w: cens[w][0] for w in WINDS}
+    L = ["## 2. Critical speed against curve radius and cant (paper Figs. 5–9)", "",
+         "Cells: critical speed (km/h); “≥X s” stable up to the scan limit X, “≥X e” no equilibrium above X "
+         "(both censored: X is a lower bound); “failed”: see the error column of the grid table.", ""]
     for w in WINDS:
-        L += [f"Wind {w} (km/h; — = no crossing below the scan limit or failed, see tables/critical_speed_grid.csv):", ""]
+        n_cens = int(np.isfinite(limits[w]).sum())
+        L += [f"Wind {w}" + (f" ({n_cens} of {tables[w].size} censored)" if n_cens else "") + ":", ""]
         L += _table(["cant (m) \\ R (m)", *[f"{r:.0f}" for r in plan.radii]],
-                    [[f"{h:.2f}", *[_f(v) for v in tables[w][i]]] for i, h in enumerate(plan.cants)])
+                    [[f"{h:.2f}", *[_grid_cell(v, lim, k) for v, lim, k in zip(tables[w][i], limits[w][i], cens[w][1][i])]]
+                     for i, h in enumerate(plan.cants)])
         L.append("")
-    inc_r = [_monotone(tables[w], 1) for w in WINDS]
-    inc_h = [_monotone(tables[w], 0) for w in WINDS]
-    L += [f"Critical speed rising with radius at fixed cant: {sum(a for a, _ in inc_r)} of {sum(b for _, b in inc_r)} "
-          f"lines (paper: always). Rising with cant at fixed radius: {sum(a for a, _ in inc_h)} of "
-          f"{sum(b for _, b in inc_h)} lines (paper: always)."]
-    change_outer = percent_change(tables["outer"], tables["none"])
-    change_inner = percent_change(tables["inner"], tables["none"])
-    fin_o, fin_i = np.isfinite(change_outer), np.isfinite(change_inner)
-    if fin_o.any():
-        k = np.unravel_index(np.nanargmin(change_outer), change_outer.shape)
-        grows = _monotone(-change_outer, 1)
-        L += [f"Outer wind lowers the critical speed at {int(np.sum(change_outer[fin_o] < 0))} of {int(fin_o.sum())} "
-              f"grid points; largest reduction {-change_outer[k]:.2f} % at R = {plan.radii[k[1]]:.0f} m, cant "
-              f"{plan.cants[k[0]]:.2f} m (paper: 14.45 % at R = 10000 m, cant 0.12 m). The reduction grows with the "
-              f"radius on {grows[0]} of {grows[1]} cant lines (paper: larger radius, larger reduction)."]
-    if fin_i.any():
-        L += [f"Inner wind raises the critical speed at {int(np.sum(change_inner[fin_i] > 0))} of {int(fin_i.sum())} "
-              f"grid points, by {np.nanmin(change_inner):.2f} … {np.nanmax(change_inner):.2f} % (paper: no clear law "
-              "with radius)."]
-    L += ["", "Figures: `fig05`–`fig09`.", ""]
+    L += [_trend(tables, limits, 1, "radius at fixed cant") + " " + _trend(tables, limits, 0, "cant at fixed radius")]
+    L += _wind_change_lines(tables, limits, plan)
+    L += ["", _cite(files, "Figures", [f"figures/{n}.png" for n in (
+        "fig05_critical_speed_no_wind", "fig06_critical_speed_outer_wind", "fig07_critical_speed_inner_wind",
+        "fig08_change_outer_wind", "fig09_change_inner_wind")],
+        "no grid point has a change that is known or bounded"),
+        _cite(files, "Tables", ["tables/critical_speed_grid.csv"]), ""]
+    return L
 
-    # 3. modes
+
+def _wind_change_lines(tables, limits, plan) -> list[str]:
+    L = []
+    for wind, verb, paper in (("outer", "lowers", "14.45 % at R = 10000 m, cant 0.12 m"),
+                              ("inner", "raises", "no clear law with radius")):
+        change, bound = percent_change_bounds(tables[wind], limits[wind], tables["none"], limits["none"])
+        exact = np.isfinite(change) & (bound == 0)
+        sign = -1 if wind == "outer" else 1
+        sure = int(np.sum(exact & (sign * change > 0)) + np.sum(np.isfinite(change) & (bound == sign) & (sign * change > 0)))
+        decided = int(exact.sum() + np.sum(np.isfinite(change) & (bound != 0) & (bound * change > 0)))
+        total = change.size
+        if decided == 0:
+            L.append(f"Whether {wind} wind {verb} the critical speed could not be determined at any of the {total} "
+                     "grid points (censored or failed responses).")
+            continue
+        text = f"{wind.capitalize()} wind {verb} the critical speed at {sure} of {decided} grid points where that is decided"
+        if total > decided:
+            text += f" ({total - decided} undetermined: censored or failed)"
+        if exact.any():
+            c = np.where(exact, change, np.nan)
+            if wind == "outer":
+                k = np.unravel_index(np.nanargmin(c), c.shape)
+                text += (f"; largest reduction among the {int(exact.sum())} exact points {-c[k]:.2f} % at "
+                         f"R = {plan.radii[k[1]]:.0f} m, cant {plan.cants[k[0]]:.2f} m (paper: {paper})"
+                         if c[k] < 0 else f"; no exact point shows a reduction (paper: {paper})")
+                grows = [rising(-line, np.full(line.shape, np.nan)) for line in c]
+                judged = [g for g in grows if g is not None]
+                text += (f". The reduction grows with the radius on {sum(judged)} of {len(judged)} cant lines with exact "
+                         "values at every radius (paper: larger radius, larger reduction)" if judged else
+                         ". Whether the reduction grows with the radius could not be determined: no cant line has "
+                         "exact values at every radius")
+            else:
+                text += f", by {np.nanmin(c):.2f} … {np.nanmax(c):.2f} % at the exact points (paper: {paper})"
+        L.append(text + ".")
+    return L
+
+
+def _modes_section(conditions, files) -> list[str]:
     modes = {k: c.mode for k, c in conditions.items() if c.mode is not None}
-    L += ["## 3. Instability mode (paper Figs. 10–15, Table 3)", ""]
+    L = ["## 3. Instability mode (paper Figs. 10–15, Table 3)", ""]
     if "none" in modes and len(modes) > 1:
         names = modes["none"].names
         for w in ("inner", "outer"):
@@ -132,47 +301,67 @@ def write_report(path: Path, *, conditions, cone, grid, doe, layouts, plan, quic
             f"{k} {abs(complex(*b) / complex(*a)):.3f}, arg {np.degrees(np.angle(complex(*b) / complex(*a))):+.0f}°"
             for k, (a, b) in paper_t3.items()) + " — the paper notes yaw lags lateral by about π/2."]
     else:
-        L += ["No mode comparison: a wind condition has no critical speed in the scan."]
-    L += ["", "Tables: `instability_modes.csv`, `mode_changes_vs_no_wind.csv`; figures `fig10`–`fig15`.", ""]
+        without = [k for k in conditions if k not in modes]
+        L += [f"No mode comparison: no critical speed (censored or failed) with wind {', '.join(without)}, so there "
+              "is no instability mode to compare there."]
+    L += ["", _cite(files, "Tables", ["tables/instability_modes.csv", "tables/mode_changes_vs_no_wind.csv"],
+                    "no mode comparison"),
+          _cite(files, "Figures", [f"figures/{n}.png" for n in (
+              "fig10_phasors_inner", "fig11_phasors_outer", "fig12_14_mode_moduli_arguments", "fig13_modulus_change",
+              "fig15_time_history_front_bogie")], "the condition has no critical speed, so no mode"), ""]
+    return L
 
-    # 4. DOE
+
+def _doe_section(doe, files) -> list[str]:
     a = doe.analysis
     paper_a = range_analysis(doe.levels, np.array(PAPER_TABLE5_RESULTS), a.factor_names)
-    L += ["## 4. L25(5⁶) orthogonal experiment (paper Tables 4–5, Figs. 16–19)", ""]
+    per_level = doe.censored_per_level()
+    L = ["## 4. L25(5⁶) orthogonal experiment (paper Tables 4–5, Figs. 16–19)", "",
+         f"**Censoring:** {doe.censoring_statement()}", ""]
     L += _table(["factor", "our range (km/h)", "our rank", "paper's range from its Table 5 (km/h)", "paper rank"],
                 [[n, f"{a.ranges[i]:.1f}", a.ranking.index(n) + 1, f"{paper_a.ranges[i]:.1f}", paper_a.ranking.index(n) + 1]
                  for i, n in enumerate(a.factor_names)])
     L += ["", f"Our ranking: {', '.join(a.ranking)}. The paper's own Table 5 numbers rank "
           f"{', '.join(paper_a.ranking)}; its text calls aerodynamic loads and curve radius the dominant factors."]
-    i_kx = a.factor_names.index("primary_kx")
-    means = a.level_means[i_kx]
-    L += [f"Mean critical speed against primary longitudinal stiffness (levels 1→5): "
-          f"{', '.join(f'{m:.1f}' for m in means)} km/h — "
-          f"{'decreasing' if np.all(np.diff(means) < 0) else 'not monotonically decreasing'} "
-          "(paper: decreases with the stiffness)."]
-    i_w = a.factor_names.index("wind_speed")
-    L += [f"Mean critical speed against wind (−10.7 inner … +10.7 outer m/s): "
-          f"{', '.join(f'{m:.1f}' for m in a.level_means[i_w])} km/h (paper: decreasing towards the outer rail)."]
-    stable = [i + 1 for i, r in enumerate(doe.rows) if r["status"] != "critical"]
-    if stable:
-        L += [f"Runs {stable} had no crossing below the scan limit; their response is the limit speed."]
-    L += ["", "Per run, ours beside the paper's: `tables/doe_runs.csv`.", ""]
 
-    # 5. layouts
-    L += ["## 5. Suspension layouts (R = 6000 m, cant 0.06 m)", ""]
-    L += _table(["layout", "wind", "critical speed (km/h)", "frequency (Hz)"],
-                [[r["layout"], r["wind"], _f(r.get("critical_speed_kmh"), "{:.1f}") if r.get("status") == "critical"
-                  else f"stable up to {_f(r.get('limit_kmh'))}" if r.get("status") == "stable" else (r.get("error") or r.get("status")),
-                  _f(r.get("frequency_hz"), "{:.2f}")] for r in layouts])
-    L += ["", "## Timings", ""] + [f"* {k}: {v:.1f} s" for k, v in timings.items()] + [""]
-    L += ["## Why the numbers differ from the paper", "",
-          "* Vehicle: the paper's vehicle parameters and profiles are not published; ours are source A's with the "
-          "paper's three nominal levels. Critical speeds of a linear model depend strongly on them.",
-          "* Aerodynamics: the paper's coefficients (Institute of Mechanics, CAS) are unpublished; ours are a "
-          "representative table. The size of the wind effect scales with C_S, C_L, C_Mx.",
-          "* Contact: S1002/UIC60 1:40 at gauge 1435 mm has a contact jump on the tread at ±0.21 mm; railhunt "
-          "smooths it by a quasi-elastic table (see README, Method), the paper used one-point rigid contact.",
-          "* DOFs: railhunt keeps car-body and frame bounce and pitch free (DESIGN.md), so that lift and pitch "
-          "moments reach the wheels; the paper's 17-DOF set fixes them (available as `--set dof_set=paper17`).", ""]
-    path.write_text("\n".join(L))
-    return path
+    def means(name):
+        i = a.factor_names.index(name)
+        text = ", ".join(("≥" if per_level[i][j] else "") + f"{m:.1f}" for j, m in enumerate(a.level_means[i]))
+        return i, text + " km/h" + (" (≥: the mean includes censored runs, a lower bound)" if per_level[i].any() else "")
+
+    i_kx, text = means("primary_kx")
+    m = a.level_means[i_kx]
+    trend = "decreasing" if np.all(np.diff(m) < 0) else "not monotonically decreasing"
+    L += [f"Mean critical speed against primary longitudinal stiffness (levels 1→5): {text} — {trend} "
+          "(paper: decreases with the stiffness)."]
+    _, text = means("wind_speed")
+    L += [f"Mean critical speed against wind (−10.7 inner … +10.7 outer m/s): {text} (paper: decreasing towards "
+          "the outer rail)."]
+    L += ["", _cite(files, "Figures", [f"figures/{n}.png" for n in (
+        "fig16_doe_ranges", "fig17_level_means_wind", "fig18_level_means_radius", "fig19_level_means_primary_kx")]),
+        _cite(files, "Tables", ["tables/doe_runs.csv", "tables/doe_range_analysis.csv"])
+        + " Per run: status, critical speed, limit, the response used, and the paper's value.", ""]
+    return L
+
+
+def _layout_section(layouts, files) -> list[str]:
+    L = ["## 5. Suspension layouts (R = 6000 m, cant 0.06 m)", ""]
+    L += _table(["layout", "wind", "critical speed (km/h)", "status", "frequency (Hz)"],
+                [[r["layout"], r["wind"], status_text(r), r.get("status") or "failed", _f(r.get("frequency_hz"), "{:.2f}")]
+                 for r in layouts])
+    L += ["", _cite(files, "Figures", ["figures/layout_comparison.png"], "a layout has no usable result"),
+          _cite(files, "Tables", ["tables/layout_comparison.csv"]), ""]
+    return L
+
+
+def _differences() -> list[str]:
+    return ["## Why the numbers differ from the paper", "",
+            "* Vehicle: the paper's vehicle parameters and profiles are not published; ours are source A's with the "
+            "paper's three nominal levels. Critical speeds of a linear model depend strongly on them.",
+            "* Aerodynamics: the paper's coefficients (Institute of Mechanics, CAS) are unpublished; ours are a "
+            "representative table. The size of the wind effect scales with C_S, C_L, C_Mx.",
+            "* Contact: S1002/UIC60 1:40 at gauge 1435 mm has a contact jump on the tread at ±0.21 mm; railhunt "
+            "smooths it by a quasi-elastic table (see README, Method) and linearizes it by a describing function "
+            "(see *Contact linearization* above); the paper used one-point rigid contact and the local slope.",
+            "* DOFs: railhunt keeps car-body and frame bounce and pitch free (DESIGN.md), so that lift and pitch "
+            "moments reach the wheels; the paper's 17-DOF set fixes them (available as `--set dof_set=paper17`).", ""]

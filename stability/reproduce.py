@@ -18,8 +18,9 @@ from . import plots
 from .doe import PAPER_TABLE5_RESULTS
 from .equilibrium import KMH
 from .modes import relative_change
-from .paper import (PAPER_CRITICAL_KMH, STUDY_SCAN_KMH, WINDS, equivalent_conicity_of, grid_study, grid_table, layout_comparison, orthogonal_experiment,
-                    percent_change, wind_conditions)
+from .paper import (FEW_CENSORED, LINEARIZATIONS, PAPER_CRITICAL_KMH, WINDS, equivalent_conicity_of, grid_censored,
+                    grid_study, grid_table, is_censored, layout_comparison, orthogonal_experiment, percent_change,
+                    percent_change_bounds, wind_conditions)
 from .report import write_report
 
 MODEL = "paper_vehicle"
@@ -67,6 +68,10 @@ class Outputs:
         self.files.append(path)
         return path
 
+    def written(self) -> set[str]:
+        """The files written so far, relative to the output directory ('figures/x.png', ...)."""
+        return {f.relative_to(self.directory).as_posix() for f in self.files}
+
     def case_log(self, name: str) -> Path:
         path = self.directory / "cases" / f"{name}.csv"
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -75,7 +80,11 @@ class Outputs:
 
 def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict | None = None,
               progress: bool = True, executor=None) -> Outputs:
-    """Run the paper's studies on the default model and write figures, tables and report.md to ``out``."""
+    """Run the paper's studies on the default model and write figures, tables and report.md to ``out``.
+
+    Every study uses the model's contact linearization (describing function at 3 mm by default, or as
+    ``overrides`` say); the three wind conditions are run a second time with the other linearization
+    for comparison (table 1 of the report)."""
     plan = QUICK if quick else FULL
     overrides = dict(overrides or {})
     o = Outputs(Path(out))
@@ -89,7 +98,10 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
 
     conditions = timed("wind conditions (Fig. 4, modes)", wind_conditions, MODEL, overrides, 6000.0, 0.06,
                        scan=plan.condition_scan_kmh)
-    _conditions_outputs(o, conditions)
+    other = other_linearization(conditions)
+    compare = timed(f"wind conditions, {other} linearization", wind_conditions, MODEL,
+                    {**overrides, "contact_linearization": other}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
+    _conditions_outputs(o, conditions, compare)
     conicity = equivalent_conicity_of(MODEL, overrides)
     cone = timed("wind conditions on the equivalent cone", wind_conditions, MODEL,
                  {**overrides, "contact": "cone", "conicity": conicity}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
@@ -104,29 +116,62 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
                     plan.compare_winds, csv_path=o.case_log("layouts"), **study)
     _layout_outputs(o, layouts, plan)
     machine = f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}, jobs={jobs}"
-    report = write_report(o.directory / "report.md", conditions=conditions, cone=(conicity, cone), grid=grid, doe=doe, layouts=layouts,
-                          plan=plan, quick=quick, timings=timings, machine=machine,
-                          parameters=conditions["none"].run.model.parameters)
+    report = write_report(o.directory / "report.md", conditions=conditions, compare=compare, cone=(conicity, cone),
+                          grid=grid, doe=doe, layouts=layouts, plan=plan, quick=quick, timings=timings,
+                          machine=machine, parameters=conditions["none"].run.model.parameters, files=o.written())
     o.files.append(report)
     return o
 
 
-def _conditions_outputs(o: Outputs, conditions) -> None:
-    curves = {name: (np.array([p.speed for p in c.run.result.scan]) * KMH,
-                     np.array([p.max_real for p in c.run.result.scan])) for name, c in conditions.items()}
-    o.figure("fig04a_max_real_part", plots.plot_max_real({f"wind {k}": v for k, v in curves.items()})[0])
-    loci = {f"wind {k}": (c.locus[0] * KMH, c.locus[1]) for k, c in conditions.items()}
-    o.figure("fig04b_root_locus", plots.plot_root_locus(loci)[0])
+def other_linearization(conditions) -> str:
+    """The contact linearization the wind conditions were not run with (for the comparison)."""
+    mode = next(iter(conditions.values())).linearization[0]
+    return next(m for m in LINEARIZATIONS if m != mode)
+
+
+def _condition_rows(conditions) -> list[list]:
+    """Rows of the headline table: one per wind condition of one linearization."""
     rows = []
     calm = conditions["none"].critical_speed_kmh
     for name, c in conditions.items():
-        v = c.critical_speed_kmh
-        rows.append([name, v, c.run.result.frequency_hz, None if v is None or calm is None else float(percent_change(v, calm)),
-                     PAPER_CRITICAL_KMH[name], None if v is None else float(percent_change(v, PAPER_CRITICAL_KMH[name]))])
-    o.table("critical_speeds_R6000_h0.06", ["wind", "critical_speed_kmh", "frequency_hz", "change_vs_no_wind_percent",
-                                            "paper_kmh", "difference_vs_paper_percent"], rows)
-    o.table("max_real_part_scan", ["wind", "speed_kmh", "max_real_1_per_s", "frequency_hz"],
-            [[name, p.speed * KMH, p.max_real, p.frequency_hz] for name, c in conditions.items() for p in c.run.result.scan])
+        r, v = c.row(), c.critical_speed_kmh
+        rows.append([r["linearization"], r["amplitude_mm"], name, r["status"], v, r["limit_kmh"], r["frequency_hz"],
+                     None if v is None or calm is None else float(percent_change(v, calm)), PAPER_CRITICAL_KMH[name],
+                     None if v is None else float(percent_change(v, PAPER_CRITICAL_KMH[name])), r["limit_reason"]])
+    return rows
+
+
+def _conditions_outputs(o: Outputs, conditions, compare) -> None:
+    def curves(conds):
+        return {f"wind {name}": (np.array([p.speed for p in c.run.result.scan]) * KMH,
+                                 np.array([p.max_real for p in c.run.result.scan])) for name, c in conds.items()}
+
+    mode, other = conditions["none"].linearization[0], compare["none"].linearization[0]
+    fig, ax = plots.plot_max_real(curves(conditions))
+    ax.set_title(f"{_linearization_label(conditions)} contact linearization")
+    o.figure("fig04a_max_real_part", fig)
+    fig, ax = plots.plot_max_real(curves(compare))
+    ax.set_title(f"{_linearization_label(compare)} contact linearization (comparison)")
+    o.figure(f"fig04a_max_real_part_{other}", fig)
+    loci = {f"wind {k}": (c.locus[0] * KMH, c.locus[1]) for k, c in conditions.items()}
+    o.figure("fig04b_root_locus", plots.plot_root_locus(loci)[0])
+    o.table("critical_speeds_R6000_h0.06", ["linearization", "amplitude_mm", "wind", "status", "critical_speed_kmh",
+                                            "limit_kmh", "frequency_hz", "change_vs_no_wind_percent", "paper_kmh",
+                                            "difference_vs_paper_percent", "limit_reason"],
+            _condition_rows(conditions) + _condition_rows(compare))
+    o.table("max_real_part_scan", ["linearization", "wind", "speed_kmh", "max_real_1_per_s", "frequency_hz"],
+            [[lin, name, p.speed * KMH, p.max_real, p.frequency_hz]
+             for lin, conds in ((mode, conditions), (other, compare))
+             for name, c in conds.items() for p in c.run.result.scan])
+    _mode_outputs(o, conditions)
+
+
+def _linearization_label(conditions) -> str:
+    mode, amplitude = conditions["none"].linearization
+    return f"describing-function ({amplitude:g} mm)" if mode == "describing" else mode
+
+
+def _mode_outputs(o: Outputs, conditions) -> None:
     modes = {name: c.mode for name, c in conditions.items() if c.mode is not None}
     if not modes:
         return
@@ -155,49 +200,71 @@ def _conditions_outputs(o: Outputs, conditions) -> None:
 
 def _grid_outputs(o: Outputs, rows: list[dict], plan: Plan) -> None:
     tables = {w: grid_table(rows, plan.radii, plan.cants, w) for w in WINDS}
-    v_max = STUDY_SCAN_KMH["v_max_kmh"]  # a case without a crossing is drawn at the top of its scan
+    censored = {w: grid_censored(rows, plan.radii, plan.cants, w) for w in WINDS}
+    lin = _row_linearization(rows)
     for fig_name, wind in (("fig05_critical_speed_no_wind", "none"), ("fig06_critical_speed_outer_wind", "outer"),
                            ("fig07_critical_speed_inner_wind", "inner")):
-        fig, ax = plots.plot_critical_speed_map(plan.radii, plan.cants, tables[wind], v_max=v_max)
-        ax.set_title(f"wind {wind}")
+        limits, kinds = censored[wind]
+        fig, ax = plots.plot_critical_speed_map(plan.radii, plan.cants, tables[wind], limits=limits, kinds=kinds)
+        ax.set_title(f"wind {wind} ({lin})")
         o.figure(fig_name, fig)
     for fig_name, wind in (("fig08_change_outer_wind", "outer"), ("fig09_change_inner_wind", "inner")):
-        change = percent_change(tables[wind], tables["none"])
-        if np.all(np.isfinite(change)):
-            fig, ax = plots.plot_percent_change(plan.radii, plan.cants, change)
-            ax.set_title(f"wind {wind} against no wind")
+        change, bound = percent_change_bounds(tables[wind], censored[wind][0], tables["none"], censored["none"][0])
+        if np.any(np.isfinite(change)):
+            fig, ax = plots.plot_percent_change(plan.radii, plan.cants, change, bounds=bound)
+            ax.set_title(f"wind {wind} against no wind ({lin})")
             o.figure(fig_name, fig)
-    o.table("critical_speed_grid", ["wind", "radius_m", "cant_m", "status", "critical_speed_kmh", "frequency_hz",
-                                    "limit_kmh", "crossings", "error"],
-            [[r["wind"], r["radius"], r["cant"], r.get("status"), r.get("critical_speed_kmh"), r.get("frequency_hz"),
-              r.get("limit_kmh"), r.get("crossings"), r.get("error")] for r in rows])
+    keys = ("status", "critical_speed_kmh", "frequency_hz", "limit_kmh", "limit_reason", "crossings",
+            "linearization", "amplitude_mm", "error")
+    o.table("critical_speed_grid", ["wind", "radius_m", "cant_m", *keys],
+            [[r["wind"], r["radius"], r["cant"], *[r.get(k) for k in keys]] for r in rows])
+
+
+def _row_linearization(rows: list[dict]) -> str:
+    """The contact linearization of study rows, for a figure title ('describing 3 mm', 'local')."""
+    modes = sorted({(r.get("linearization"), r.get("amplitude_mm")) for r in rows if not r.get("error")},
+                   key=str)
+    return ", ".join(f"{m} {a:g} mm" if m == "describing" else str(m) for m, a in modes)
 
 
 def _doe_outputs(o: Outputs, doe) -> None:
     labels = [f.label for f in doe.factors]
     a = doe.analysis
-    o.figure("fig16_doe_ranges", plots.plot_doe_ranges(labels, a.ranges)[0])
+    n = int(doe.censored.sum())
+    note = None if n == 0 else (f"{n} of {len(doe.rows)} runs censored: response = limit speed (a lower bound)"
+                                + ("; ranges are lower-bound estimates" if n > FEW_CENSORED else ""))
+    o.figure("fig16_doe_ranges", plots.plot_doe_ranges(labels, a.ranges, note=note)[0])
+    per_level = doe.censored_per_level()
     for fig_name, name in (("fig17_level_means_wind", "wind_speed"), ("fig18_level_means_radius", "radius"),
                            ("fig19_level_means_primary_kx", "primary_kx")):
         i = [f.name for f in doe.factors].index(name)
         f = doe.factors[i]
-        o.figure(fig_name, plots.plot_level_means(f.levels, a.level_means[i], f"{f.label} ({f.unit})")[0])
-    o.table("doe_runs", ["run", *[f.name for f in doe.factors], "critical_speed_kmh", "status", "paper_kmh"],
-            [[k + 1, *[f.levels[lev] for f, lev in zip(doe.factors, doe.levels[k])], float(doe.response[k]),
-              doe.rows[k]["status"], PAPER_TABLE5_RESULTS[k]] for k in range(len(doe.rows))])
-    o.table("doe_range_analysis", ["factor", *[f"level{j + 1}_mean_kmh" for j in range(a.level_means.shape[1])], "range_kmh"],
-            [[n, *map(float, a.level_means[i]), float(a.ranges[i])] for i, n in enumerate(a.factor_names)])
+        o.figure(fig_name, plots.plot_level_means(f.levels, a.level_means[i], f"{f.label} ({f.unit})",
+                                                  censored=per_level[i])[0])
+    o.table("doe_runs", ["run", *[f.name for f in doe.factors], "status", "critical_speed_kmh", "limit_kmh",
+                         "response_kmh", "censored", "paper_kmh"],
+            [[k + 1, *[f.levels[lev] for f, lev in zip(doe.factors, doe.levels[k])], r["status"],
+              r["critical_speed_kmh"], r["limit_kmh"], float(doe.response[k]), "true" if doe.censored[k] else "false",
+              PAPER_TABLE5_RESULTS[k]] for k, r in enumerate(doe.rows)])
+    n_levels = a.level_means.shape[1]
+    o.table("doe_range_analysis", ["factor", *[f"level{j + 1}_mean_kmh" for j in range(n_levels)], "range_kmh",
+                                   *[f"level{j + 1}_censored_runs" for j in range(n_levels)]],
+            [[name, *map(float, a.level_means[i]), float(a.ranges[i]), *map(int, per_level[i])]
+             for i, name in enumerate(a.factor_names)])
 
 
 def _layout_outputs(o: Outputs, rows: list[dict], plan: Plan) -> None:
-    o.table("layout_comparison", ["layout", "wind", "status", "critical_speed_kmh", "frequency_hz", "limit_kmh", "error"],
-            [[r["layout"], r["wind"], r.get("status"), r.get("critical_speed_kmh"), r.get("frequency_hz"),
-              r.get("limit_kmh"), r.get("error")] for r in rows])
-    done = [r for r in rows if r.get("status") == "critical"]
-    winds = list(dict.fromkeys(r["wind"] for r in done))
-    series = {f"wind {w}": [next((r["critical_speed_kmh"] for r in done if r["layout"] == layout and r["wind"] == w), np.nan)
-                            for layout in plan.layouts] for w in winds}
+    keys = ("status", "critical_speed_kmh", "frequency_hz", "limit_kmh", "limit_reason", "linearization",
+            "amplitude_mm", "error")
+    o.table("layout_comparison", ["layout", "wind", *keys], [[r["layout"], r["wind"], *[r.get(k) for k in keys]]
+                                                             for r in rows])
+    usable = [r for r in rows if r.get("status") == "critical" or is_censored(r)]
+    winds = list(dict.fromkeys(r["wind"] for r in usable))
+    value = {(r["layout"], r["wind"]): (r["critical_speed_kmh"] if r["status"] == "critical" else r["limit_kmh"],
+                                        r["status"] != "critical") for r in usable}
+    series = {f"wind {w}": [value.get((layout, w), (np.nan, False))[0] for layout in plan.layouts] for w in winds}
+    flags = {f"wind {w}": [value.get((layout, w), (np.nan, False))[1] for layout in plan.layouts] for w in winds}
     if series and all(np.all(np.isfinite(v)) for v in series.values()):
-        fig, ax = plots.plot_grouped_bars(plan.layouts, series)
-        ax.set_title("suspension layouts (R 6000 m, cant 0.06 m)")
+        fig, ax = plots.plot_grouped_bars(plan.layouts, series, censored=flags)
+        ax.set_title(f"suspension layouts (R 6000 m, cant 0.06 m; {_row_linearization(rows)})")
         o.figure("layout_comparison", fig)
