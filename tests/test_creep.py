@@ -208,8 +208,10 @@ def test_wheel_rail_element_float_kernel_equals_the_vectorised_formulas():
     rng = np.random.default_rng(7)
     for name, element in built.wheel_rail.items():
         for _ in range(5):
-            q = rng.normal(0.0, [1e-3, 3e-3, 1e-4, 2e-3, 1e-3, 2e-3])
-            q[2] = -4e-5 + rng.normal(0.0, 5e-6)
+            q = rng.normal(0.0, [1e-3, 3e-3, 5e-6, 1e-5, 1e-3, 2e-3])
+            y = element.lateral_shift(q)   # sit on the rigid-contact pose, pressed 40 µm into the rails
+            q[2] += element.nonlinear(y)[element.column("z_r")] - 4e-5
+            q[3] += element.nonlinear(y)[element.column("roll_r")]
             q_t = rng.normal(0.0, [0.01, 0.05, 0.01, 0.02, 0.01, 0.05])
             w = element.evaluate(q, q_t)
             c, s = np.cos(element.heading), np.sin(element.heading)
