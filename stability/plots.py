@@ -106,6 +106,11 @@ def plot_critical_speed_map(radii, cants, vcr, v_max=None, ax=None, *, limits=No
                 ax.plot(r[sel], row_lim[sel], marker, ls="none", mfc="none", ms=8, color=line.get_color(),
                         label="_nolegend_")
                 shown.add(name)
+    at = np.isfinite(lim)   # censored markers that coincide (several cants stable up to v_max) say how many
+    points, counts = np.unique(np.column_stack([np.broadcast_to(r, v.shape)[at], lim[at]]), axis=0, return_counts=True)
+    for (x, y), n in zip(points, counts):
+        if n > 1:
+            ax.annotate(f"{n}×", (x, y), xytext=(6, -3), textcoords="offset points", fontsize=7, color="0.3")
     handles, _ = ax.get_legend_handles_labels()
     for name, marker in CENSORED_MARKERS.items():
         if name in shown:

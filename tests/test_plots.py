@@ -7,6 +7,7 @@ from stability import plots
 from stability.doe import PAPER_TABLE4, PAPER_TABLE5_RESULTS, orthogonal_array_l25, range_analysis
 
 DOFS = ["y_w1", "y_w2", "psi_w1", "psi_w2"]
+NAN = np.nan
 
 
 def saved(fig, tmp_path, name):
@@ -82,7 +83,11 @@ def test_critical_speed_map_marks_censored_responses_at_their_limits(tmp_path):
     assert legend == ["cant 60 mm", "cant 90 mm", plots.CENSORED_LABELS["stable"],
                       plots.CENSORED_LABELS["equilibrium_limit"]]
     assert "lower bound" in legend[2] and "no equilibrium" in legend[3]
+    assert len(ax.texts) == 0                                       # no two censored markers coincide
     saved(fig, tmp_path, "vcr_map_censored")
+    fig, ax = plots.plot_critical_speed_map(radii, cants, [[330.0, None, None], [340.0, None, 420.0]],
+                                            limits=[[NAN, 600.0, 600.0], [NAN, 600.0, NAN]])
+    assert [(t.get_text(), t.xy) for t in ax.texts] == [("2×", (8000.0, 600.0))]
     fig, ax = plots.plot_critical_speed_map(radii, cants, vcr, limits=np.full((2, 3), np.nan))
     assert len(ax.lines) == 2 and len(ax.get_legend().get_texts()) == 2   # nothing censored: no extra entry
     with pytest.raises(ValueError, match="both a critical speed and a limit"):
