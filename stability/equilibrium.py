@@ -156,7 +156,7 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
     path = [tuple(a + (b - a) * k / steps for a, b in zip(start, (speed, U_y))) for k in range(steps + 1)]
     path[-1] = (speed, U_y)
     done = path.pop(0)
-    if not _solve_once(built, *done, ss)[0]:
+    if built.solved_at is None and not _solve_once(built, *done, ss)[0]:   # else: the stored equilibrium
         residual = built.mbs.sys['staticSolver'].conv.residual
         raise EquilibriumError(f"no equilibrium at the start of the continuation ({_where(built, *done)}): "
                                f"residual {residual:.3g}", None, done, residual)

@@ -12,6 +12,8 @@ smooth parts to spectral accuracy between the spline knots.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 #: θ sub-intervals on [−π/2, π/2] and Gauss points per sub-interval (the default quadrature;
@@ -29,7 +31,7 @@ def quadrature(y0: float, amplitude: float, breaks=(), pieces: int | None = None
     s = (np.asarray(breaks, dtype=float) - y0) / amplitude
     cuts = np.arcsin(s[np.abs(s) < 1.0])
     edges = np.unique(np.concatenate([np.linspace(-np.pi / 2, np.pi / 2, pieces + 1), cuts]))
-    x, w = np.polynomial.legendre.leggauss(points)
+    x, w = _gauss_legendre(points)
     half = 0.5 * np.diff(edges)
     theta = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * x[None, :]
     weight = half[:, None] * w[None, :] * np.sin(theta) * (2.0 / (np.pi * amplitude))
@@ -40,3 +42,8 @@ def describing_gain(f, y0: float, amplitude: float, breaks=(), pieces: int | Non
     """N_f(y0, A) of a vectorised f: y (n,) → (n, ...) (module doc); shape f's trailing shape."""
     y, w = quadrature(y0, amplitude, breaks, pieces, points)
     return np.tensordot(w, np.asarray(f(y)), axes=(0, 0))
+
+
+@lru_cache(maxsize=8)
+def _gauss_legendre(points: int):
+    return np.polynomial.legendre.leggauss(points)
