@@ -729,7 +729,8 @@ def contact_table(wheel=None, rail=None, *, rail_inclination: float | None = 1 /
     centred S1002/UIC60 1:40 tread (δ = 58 µm, Hertz patch 19 mm wide) match δ0 ≈ 30 µm (a region
     20 mm wide), while δ0 = 1e-4 spans 27 mm of that tread.
 
-    Results are cached in memory keyed by the profiles' contents and the parameters.
+    Results are cached in memory and on disk (wheelrail.table_cache) keyed by the profiles'
+    contents, the parameters and the code.
     Raises ValueError for bad parameters or a contact outside the profiles.
     """
     wheel, rail = load(wheel, "wheel"), load(rail, "rail")
@@ -755,6 +756,11 @@ def contact_table(wheel=None, rail=None, *, rail_inclination: float | None = 1 /
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key]
+    from . import table_cache   # (it imports this module)
+
+    table = table_cache.load(key, wheel, rail)
+    if table is not None:
+        return _remember(key, table)
 
     angle = 0.0 if rail_inclination is None else np.arctan(rail_inclination) - np.arctan(rail.inclination)
     placed = rail.rotated(angle)
@@ -812,6 +818,11 @@ def contact_table(wheel=None, rail=None, *, rail_inclination: float | None = 1 /
                 "rail_rotation_rad": float(angle), "approach_m": approach, "blend": blend},
         **arrays,
     )
+    table_cache.store(key, table)
+    return _remember(key, table)
+
+
+def _remember(key: tuple, table: ContactTable) -> ContactTable:
     _CACHE[key] = table
     if len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
