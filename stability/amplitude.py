@@ -21,7 +21,7 @@ The estimate is only as good as the first-harmonic assumption: the flange contac
 non-sinusoidal forces) and amplitudes near ``contact_y_max`` are where it is weakest. Every point
 is a full :func:`stability.cases.critical_speed_case`, run through :func:`stability.study.run_study`
 (in parallel, resumable from a CSV file). Rows whose status is censored ('stable',
-'equilibrium_limit') have no critical speed: only a lower bound ``limit_kmh``.
+'equilibrium_limit', 'amplitude_limit') have no critical speed: only a lower bound ``limit_kmh``.
 """
 from __future__ import annotations
 

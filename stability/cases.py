@@ -67,14 +67,15 @@ def run_case(case: dict) -> CaseRun:
     return CaseRun(model, track, wind, built, result)
 
 
-CENSORED = ("stable", "equilibrium_limit")  # statuses whose response is only a lower bound: limit_kmh
+CENSORED = ("stable", "equilibrium_limit", "amplitude_limit")  # statuses whose response is only a lower bound: limit_kmh
 
 
 def critical_speed_case(case: dict) -> dict:
     """Scalar results of one case (for run_study): status (stability.critical.STATUSES), critical
     speed (km/h, None unless status is 'critical'), hunting frequency (Hz), limit_kmh (the speed up to
     which the vehicle was found stable when the response is censored: v_max for 'stable', the
-    equilibrium limit for 'equilibrium_limit'; the equilibrium limit above a critical speed, if any),
+    equilibrium limit for 'equilibrium_limit', the highest speed with a describing function for
+    'amplitude_limit'; the equilibrium limit above a critical speed, if any),
     the further crossings, the contact linearization and its amplitude (mm)."""
     r = run_case(case).result
     s = r.summary()

@@ -53,12 +53,13 @@ def stability_at(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, toleran
                       lin.contact)
 
 
-STATUSES = ("critical", "stable", "equilibrium_limit", "unstable_at_v_min")
+STATUSES = ("critical", "stable", "equilibrium_limit", "amplitude_limit", "unstable_at_v_min")
 WINDOW_DEPTH = 1.0        # 1/s: a local maximum of max Re λ above −WINDOW_DEPTH is searched for a hidden window
 WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more than this
 WINDOW_XTOL = 0.25 / KMH  # m/s: resolution of that search
 REFINE_WIDTH = 2.5 / KMH  # m/s: intervals below the first onset are bisected down to this where needed
 REFINE_MAX = 40           # largest number of such bisections per search
+AMPLITUDE_LIMIT = "the describing function cannot be formed"   # how an amplitude_limit's reason starts
 LIMIT_RESOLUTION = 2.5 / KMH  # m/s: the equilibrium limit is bisected to this
 LIMIT_FILL = 10.0 / KMH       # m/s: finest spacing at which the interval up to the limit is examined
 FLANGE_NEAR = 0.9         # a wheelset beyond this fraction of the flange-contact onset "reaches the flange"
@@ -183,7 +184,9 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
     elif onset is not None:
         status, first = "critical", crossings[onset][0]
     else:
-        status, first = ("stable" if limit is None else "equilibrium_limit"), None
+        status = "stable" if limit is None else ("amplitude_limit" if limit[1].startswith(AMPLITUDE_LIMIT)
+                                                 else "equilibrium_limit")
+        first = None
     return CriticalSpeed(status, first, v_min, v_max, crossings, point, scan, time.perf_counter() - start, limit)
 
 
@@ -242,7 +245,7 @@ def _limit(built: BuiltVehicle, at, last: float, exc: Exception) -> tuple[float,
         except (EquilibriumError, AmplitudeRangeError) as e:
             high, exc = mid, e
     if isinstance(exc, AmplitudeRangeError):
-        return last, f"the describing function cannot be formed above {last * KMH:.1f} km/h: {exc}"
+        return last, f"{AMPLITUDE_LIMIT} above {last * KMH:.1f} km/h: {exc}"
     reasons = []
     for w in at(last).contact.wheelsets:
         onset = built.wheel_rail[w["wheelset"]].rigid.flange_onset

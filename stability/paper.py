@@ -123,6 +123,21 @@ def sweep(model: str, overrides: dict, axes: dict, *, csv_path=None, jobs=1, exe
                      progress=progress, desc=desc)
 
 
+def amplitude_curves(model: str, overrides: dict, radius: float, cant: float, *, winds=tuple(WINDS),
+                     amplitudes_mm=None, csv_path=None, **study) -> dict:
+    """V_cr(A) (stability.amplitude) of each wind condition: wind name → AmplitudeCurve.
+    csv_path: a callable wind → CSV path of that curve's study log (or None)."""
+    from .amplitude import DEFAULT_AMPLITUDES_MM, amplitude_curve
+
+    out = {}
+    for wind in winds:
+        case = {"model": model, **STUDY_SCAN_KMH, **overrides, "radius": float(radius), "cant": float(cant),
+                "wind_speed": WINDS[wind]}
+        out[wind] = amplitude_curve(case, amplitudes_mm or DEFAULT_AMPLITUDES_MM,
+                                    csv_path=None if csv_path is None else csv_path(wind), **study)
+    return out
+
+
 def grid_study(model: str, overrides: dict, radii, cants, winds=tuple(WINDS), **study) -> list[dict]:
     """Critical speed over wind × cant × radius (paper Figs. 5–9)."""
     axes = {"wind": list(winds), "cant": [float(h) for h in cants], "radius": [float(r) for r in radii]}

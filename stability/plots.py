@@ -62,9 +62,10 @@ def plot_root_locus(loci: Mapping[str, tuple], ax=None, *, n_labels: int = 4):
     return fig, ax
 
 
-CENSORED_MARKERS = {"stable": "o", "equilibrium_limit": "^"}   # open markers of censored responses
+CENSORED_MARKERS = {"stable": "o", "equilibrium_limit": "^", "amplitude_limit": "s"}   # open markers of censored responses
 CENSORED_LABELS = {"stable": "censored: stable up to the scan limit (lower bound)",
-                   "equilibrium_limit": "censored: no equilibrium above (lower bound)"}
+                   "equilibrium_limit": "censored: no equilibrium above (lower bound)",
+                   "amplitude_limit": "censored: y0 ± A leaves the contact table above (lower bound)"}
 
 
 def plot_critical_speed_map(radii, cants, vcr, v_max=None, ax=None, *, limits=None, kinds=None):
@@ -75,7 +76,7 @@ def plot_critical_speed_map(radii, cants, vcr, v_max=None, ax=None, *, limits=No
     ``v_max`` with its own legend entry. With ``limits`` ((n_cant, n_radius) km/h, NaN where the
     response is not censored) an entry without a critical speed is drawn as an open marker at its
     limit — a lower bound of the critical speed —, shaped by ``kinds`` ((n_cant, n_radius) statuses:
-    'stable' ○, 'equilibrium_limit' △; default 'stable'), each shape with a legend entry; an entry
+    'stable' ○, 'equilibrium_limit' △, 'amplitude_limit' □; default 'stable'), each shape with a legend entry; an entry
     with neither (a failed case) is not drawn, and one with both is refused.
     """
     fig, ax = _axes(ax)

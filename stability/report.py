@@ -47,6 +47,8 @@ def status_text(row: dict, fmt: str = "{:.1f}") -> str:
         return f"stable up to {_f(row.get('limit_kmh'), '{:.0f}')} (censored)"
     if status == "equilibrium_limit":
         return f"≥ {_f(row.get('limit_kmh'))}: no equilibrium above (censored)"
+    if status == "amplitude_limit":
+        return f"≥ {_f(row.get('limit_kmh'))}: y0 ± A leaves the contact table above (censored)"
     return "unstable at v_min"
 
 
@@ -58,11 +60,12 @@ def _grid_cell(vcr: float, limit: float, kind) -> str:
     return "failed"
 
 
-def write_report(path: Path, *, conditions, compare, cone, grid, doe, layouts, plan, quick, timings, machine,
-                 parameters, files: set[str]) -> Path:
+def write_report(path: Path, *, conditions, compare, amplitude, cone, grid, doe, layouts, plan, quick, timings,
+                 machine, parameters, files: set[str]) -> Path:
     L = _header(quick, machine, parameters)
     L += _linearization_section(conditions, compare)
     L += _conditions_section(conditions, compare, cone, files)
+    L += _amplitude_section(amplitude, files)
     L += _grid_section(grid, plan, files)
     L += _modes_section(conditions, files)
     L += _doe_section(doe, files)
@@ -115,6 +118,28 @@ def _linearization_section(conditions, compare) -> list[str]:
     L += ["", f"Measured in this run ({'local' if other == 'local' else mode} linearization, no wind, at the reported "
           f"speed): within ±0.5 mm of each wheelset's equilibrium the local conicity ½·dΔr/dy of the contact table "
           f"ranges over {min(lo_hi):.3g} … {max(lo_hi):.3g}.", ""]
+    return L
+
+
+def _amplitude_section(curves, files) -> list[str]:
+    L = ["## 1b. Amplitude curves V_cr(A) (describing function; not in the paper)", "",
+         "The critical speed with the contact linearized at amplitude A is where a limit cycle of amplitude A is "
+         "neutrally stable in the quasi-linear sense: the classical describing-function estimate of the limit "
+         "cycles. Parts with dV_cr/dA < 0 are unstable (subcritical) limit cycles, dV_cr/dA > 0 stable ones; the "
+         "minimum over A estimates the nonlinear critical speed. A jump in frequency between amplitudes means "
+         "another mode, not the same branch.", ""]
+    amps = [r["amplitude_mm"] for r in next(iter(curves.values())).rows]
+    rows = []
+    for wind, curve in curves.items():
+        cells = [status_text(r) for r in curve.rows]
+        m = curve.minimum
+        edge = m is not None and m["amplitude_mm"] in (amps[0], amps[-1])
+        rows.append([wind, *cells, "—" if m is None else
+                     f"{m['critical_speed_kmh']:.1f} at {m['amplitude_mm']:g} mm" + (" (edge)" if edge else "")])
+    L += _table(["wind", *[f"A = {a:g} mm" for a in amps], "minimum"], rows)
+    L += ["", "(edge): the minimum lies at the first or last amplitude computed, so the true minimum over A may lie "
+          "beyond it.", "", _cite(files, "Figure", ["figures/fig_amplitude_curves.png"]),
+          _cite(files, "Table", ["tables/amplitude_curves.csv"]), ""]
     return L
 
 

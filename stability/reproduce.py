@@ -18,7 +18,7 @@ from . import plots
 from .doe import PAPER_TABLE5_RESULTS
 from .equilibrium import KMH
 from .modes import relative_change
-from .paper import (FEW_CENSORED, LINEARIZATIONS, PAPER_CRITICAL_KMH, WINDS, equivalent_conicity_of, grid_censored,
+from .paper import (amplitude_curves, FEW_CENSORED, LINEARIZATIONS, PAPER_CRITICAL_KMH, WINDS, equivalent_conicity_of, grid_censored,
                     grid_study, grid_table, is_censored, layout_comparison, orthogonal_experiment, percent_change,
                     percent_change_bounds, wind_conditions)
 from .report import write_report
@@ -102,10 +102,14 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
     compare = timed(f"wind conditions, {other} linearization", wind_conditions, MODEL,
                     {**overrides, "contact_linearization": other}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
     _conditions_outputs(o, conditions, compare)
+    study = dict(jobs=jobs, executor=executor, progress=progress)
+    amplitude = timed("amplitude curves V_cr(A), three wind conditions", amplitude_curves, MODEL,
+                      {k: v for k, v in overrides.items() if k not in ("contact_linearization", "contact_amplitude")},
+                      6000.0, 0.06, csv_path=lambda wind: o.case_log(f"amplitude_{wind}"), **study)
+    _amplitude_outputs(o, amplitude)
     conicity = equivalent_conicity_of(MODEL, overrides)
     cone = timed("wind conditions on the equivalent cone", wind_conditions, MODEL,
                  {**overrides, "contact": "cone", "conicity": conicity}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
-    study = dict(jobs=jobs, executor=executor, progress=progress)
     grid = timed("radius × cant × wind grid (Figs. 5–9)", grid_study, MODEL, overrides, plan.radii, plan.cants,
                  csv_path=o.case_log("grid"), **study)
     _grid_outputs(o, grid, plan)
@@ -116,7 +120,8 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
                     plan.compare_winds, csv_path=o.case_log("layouts"), **study)
     _layout_outputs(o, layouts, plan)
     machine = f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}, jobs={jobs}"
-    report = write_report(o.directory / "report.md", conditions=conditions, compare=compare, cone=(conicity, cone),
+    report = write_report(o.directory / "report.md", conditions=conditions, compare=compare, amplitude=amplitude,
+                          cone=(conicity, cone),
                           grid=grid, doe=doe, layouts=layouts, plan=plan, quick=quick, timings=timings,
                           machine=machine, parameters=conditions["none"].run.model.parameters, files=o.written())
     o.files.append(report)
@@ -164,6 +169,22 @@ def _conditions_outputs(o: Outputs, conditions, compare) -> None:
              for lin, conds in ((mode, conditions), (other, compare))
              for name, c in conds.items() for p in c.run.result.scan])
     _mode_outputs(o, conditions)
+
+
+def _amplitude_outputs(o: Outputs, curves) -> None:
+    """Figure (one panel per wind condition) and table of the amplitude curves."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(13.0, 4.4), layout="constrained")
+    axes = fig.subplots(1, len(curves), sharey=True)
+    for ax, (wind, curve) in zip(np.atleast_1d(axes), curves.items()):
+        curve.plot(ax, title=f"wind {wind}")
+    fig.suptitle("Amplitude curves V_cr(A), R 6000 m, cant 0.06 m (describing-function contact)")
+    o.figure("fig_amplitude_curves", fig)
+    o.table("amplitude_curves", ["wind", "amplitude_mm", "status", "critical_speed_kmh", "frequency_hz", "limit_kmh",
+                                 "error"],
+            [[wind, r["amplitude_mm"], r["status"], r["critical_speed_kmh"], r["frequency_hz"], r["limit_kmh"],
+              r["error"]] for wind, curve in curves.items() for r in curve.rows])
 
 
 def _linearization_label(conditions) -> str:

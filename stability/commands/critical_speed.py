@@ -36,6 +36,10 @@ def run(args) -> CommandResult:
     elif result.status == "equilibrium_limit":
         head = (f"no critical speed found: stable up to {result.limit[0] * KMH:.1f} km/h, where the equilibrium ends "
                 f"(censored: the vehicle was not examined up to --v-max {args.v_max:g} km/h)")
+    elif result.status == "amplitude_limit":
+        head = (f"no critical speed found: stable up to {result.limit[0] * KMH:.1f} km/h, above which the describing "
+                f"function at {data['linearization']['amplitude_mm']:g} mm leaves the contact table "
+                "(censored)")
     else:
         head = f"already unstable at v_min = {args.v_min:.1f} km/h: lower --v-min"
     lines = [head]

@@ -77,4 +77,6 @@ def describe(row: dict) -> str:
     if row["status"] == "equilibrium_limit":
         return (f"no crossing up to {row['limit_kmh']:.1f} km/h (equilibrium limit: {row.get('limit_reason')}; "
                 "censored)")
+    if row["status"] == "amplitude_limit":
+        return f"no crossing up to {row['limit_kmh']:.1f} km/h ({row.get('limit_reason')}; censored)"
     return "unstable at v_min (lower --v-min)" if row["status"] == "unstable_at_v_min" else row["status"]
