@@ -111,7 +111,13 @@ def test_report_cites_only_written_files_and_marks_censoring(tmp_path, monkeypat
     layouts = [{"layout": "paper", "wind": "none", **row("none", 1, 0, "stable", limit=600.0)}]
     files = {"figures/fig04a_max_real_part.png", "figures/fig05_critical_speed_no_wind.png",
              "tables/critical_speeds_R6000_h0.06.csv", "tables/doe_runs.csv", "figures/fig16_doe_ranges.png"}
-    path = write_report(tmp_path / "report.md", conditions=conditions, compare=compare, cone=(0.18, cone), grid=grid,
+    from stability.amplitude import AmplitudeCurve
+    amplitude = {w: AmplitudeCurve.from_rows([
+        {"amplitude_mm": 1.0, "status": "critical", "critical_speed_kmh": 420.0, "frequency_hz": 4.0},
+        {"amplitude_mm": 3.0, "status": "critical", "critical_speed_kmh": 401.0, "frequency_hz": 4.1},
+        {"amplitude_mm": 8.0, "status": "amplitude_limit", "limit_kmh": 326.0}]) for w in paper.WINDS}
+    path = write_report(tmp_path / "report.md", conditions=conditions, compare=compare, amplitude=amplitude,
+                        cone=(0.18, cone), grid=grid,
                         doe=doe, layouts=layouts, plan=QUICK, quick=True, timings={"x": 1.0}, machine="test",
                         parameters={"dof_set": "full", "contact": "profiles", "creep": "kalker", "saturation": True,
                                     "mu": 0.3}, files=files)
@@ -128,6 +134,8 @@ def test_report_cites_only_written_files_and_marks_censoring(tmp_path, monkeypat
     assert "local: the wind effect cannot be stated" in text and "flange contact" in text
     assert "4 of 25 runs are censored" in text and "lower-bound estimates" in text
     assert "No mode comparison" in text
+    assert "≥ 326.0: y0 ± A leaves the contact table above (censored)" in text and "401.0 at 3 mm" in text
+    assert "Not written: `figures/fig_amplitude_curves.png`" in text
 
 
 def test_doe_command_states_the_censoring(monkeypatch, tmp_path, capsys):
