@@ -13,9 +13,11 @@ from __future__ import annotations
 
 from contextlib import ExitStack
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
 from vehicle.builder import BuiltVehicle
 
@@ -79,11 +81,19 @@ def contact_linearization(built: BuiltVehicle) -> ContactLinearization:
 
 @dataclass
 class Eigen:
-    """Finite eigenvalues λ (1/s) and right eigenvectors (columns, displacement part q) of a system."""
+    """Finite eigenvalues λ (1/s) of a system and, on first use of ``vectors``, its right eigenvectors
+    (columns in the order of ``values``, displacement part q): the scan needs only the values."""
 
     values: np.ndarray
-    vectors: np.ndarray
+    system: "LinearSystem" = field(repr=False)
     labels: list[str]
+
+    @cached_property
+    def vectors(self) -> np.ndarray:
+        values, vectors = scipy.linalg.eig(*_pencil(self.system))
+        # the same pencil gives the same spectrum (to rounding): match it one-to-one to ``values``
+        _, order = scipy.optimize.linear_sum_assignment(np.abs(self.values[:, None] - values[None, :]))
+        return vectors[:len(self.labels), order]
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -137,11 +147,14 @@ def linearize(built: BuiltVehicle, tolerance: float = 1e-9, epsilon: float | Non
 
 
 def eigen(lin: LinearSystem) -> Eigen:
-    """Finite eigenvalues and eigenvectors of the linear system (generalized problem, see module doc)."""
+    """Finite eigenvalues (and, lazily, eigenvectors) of the linear system (generalized problem, see
+    module doc)."""
+    values = scipy.linalg.eig(*_pencil(lin), right=False)
+    return Eigen(values[np.isfinite(values) & (np.abs(values) < 1e12)], lin, lin.labels)
+
+
+def _pencil(lin: LinearSystem) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of A x = λ B x, x = (q, q̇)."""
     n = len(lin.labels)
     I, Z = np.eye(n), np.zeros((n, n))
-    A = np.block([[Z, I], [-lin.K, -lin.D]])
-    B = np.block([[I, Z], [Z, lin.M]])
-    values, vectors = scipy.linalg.eig(A, B)
-    finite = np.isfinite(values) & (np.abs(values) < 1e12)
-    return Eigen(values[finite], vectors[:n, finite], lin.labels)
+    return np.block([[Z, I], [-lin.K, -lin.D]]), np.block([[I, Z], [Z, lin.M]])
