@@ -1,9 +1,12 @@
-"""Benchmark: one critical speed of the default vehicle, the share of its time in equilibrium,
-linearization and eigen solve, and one `railhunt reproduce` (quick and/or full), as medians.
+"""Benchmark of the performance targets, as medians, each with its floor and the ratio to it.
 
-    python benchmarks/bench.py [--repeat 5] [--reproduce quick|full|none] [--reproduce-repeat 1] [--jobs 2]
+    python benchmarks/bench.py [--repeat 5] [--reproduce quick|full|both|none] [--jobs 2] [--only NAME,...]
 
-Prints a Markdown table (used in the README) with the machine it ran on.
+Targets (default vehicle, describing linearization, R 6000 m, cant 0.06 m, wind outer 10.7 m/s, scan
+150–600 km/h): one critical speed in-process; the same as a process (`railhunt critical-speed … --json`,
+contact-table cache filled by a first run); the amplitude curve at 7 amplitudes in-process; `railhunt
+reproduce --quick --jobs 2`; time integration of the vehicle on profiles (simulated s per wall s); a
+sweep on 2 workers (parallel efficiency). Prints a Markdown table with the machine.
 """
 from __future__ import annotations
 
@@ -13,26 +16,122 @@ import os
 import platform
 import pstats
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 
+import exudyn as exu
+import numpy as np
+import scipy.linalg
+
 from stability import equilibrium, linear
-from stability.cases import run_case
+from stability.amplitude import amplitude_curve
+from stability.cases import critical_speed_case, run_case
+from stability.critical import stability_at
+from stability.equilibrium import KMH
 from stability.reproduce import reproduce
+from stability.study import run_study
 
 CASE = {"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06, "wind": "outer",
         "v_min_kmh": 150.0, "v_max_kmh": 600.0, "step_kmh": 20.0}
+CLI = ["critical-speed", "paper_vehicle", "--radius", "6000", "--cant", "0.06", "--wind", "outer", "--v-min", "150",
+       "--json"]
+TARGETS = {"critical speed": 0.15, "process": 1.5, "amplitude curve": 1.5, "reproduce quick": 20.0,
+           "time integration": 1.0, "parallel efficiency": 0.85}
 
 
-def critical_speed_times(repeat: int) -> tuple[list[float], float]:
-    """Wall times (s) of one critical-speed case, built from scratch each time (contact table cached)."""
-    run_case(CASE)  # warm-up: builds and caches the contact table
-    times = []
+def median_time(func, repeat: int) -> tuple[float, object]:
+    times, value = [], None
     for _ in range(repeat):
         start = time.perf_counter()
-        result = run_case(CASE).result
+        value = func()
         times.append(time.perf_counter() - start)
-    return times, result.summary()["critical_speed_kmh"]
+    return statistics.median(times), value
+
+
+def eigen_floor(points: int) -> float:
+    """``points`` dense generalized eigenvalue solves of the vehicle's linear system (s)."""
+    run = run_case({**CASE, "v_max_kmh": 160.0})
+    lin = linear.linearize(run.built)
+    n = len(lin.labels)
+    I, Z = np.eye(n), np.zeros((n, n))
+    A, B = np.block([[Z, I], [-lin.K, -lin.D]]), np.block([[I, Z], [Z, lin.M]])
+    t, _ = median_time(lambda: scipy.linalg.eig(A, B, right=False), 20)
+    return points * t
+
+
+def critical_speed_in_process(repeat: int) -> dict:
+    run_case(CASE)   # warm-up: contact tables built or read from the cache
+    t, run = median_time(lambda: run_case(CASE), repeat)
+    n = len(run.result.scan)
+    floor = eigen_floor(n)
+    return {"name": "critical speed", "what": f"one critical speed, in-process ({n} speeds examined; "
+            f"V_cr {run.result.critical_speed * KMH:.2f} km/h)", "median": t, "floor": floor,
+            "floor_what": f"{n} eigenvalue solves"}
+
+
+def critical_speed_process(repeat: int) -> dict:
+    command = [sys.executable, "-m", "stability.cli", *CLI]
+    subprocess.run(command, check=True, capture_output=True)   # fills the disk cache
+    t, _ = median_time(lambda: subprocess.run(command, check=True, capture_output=True), repeat)
+    floor, _ = median_time(lambda: subprocess.run([sys.executable, "-c", "import exudyn, scipy.interpolate"],
+                                                  check=True), repeat)
+    return {"name": "process", "what": "one critical speed as a process (`railhunt critical-speed … --json`, cache filled)",
+            "median": t, "floor": floor, "floor_what": "python start + import exudyn, scipy.interpolate"}
+
+
+def amplitude(repeat: int) -> dict:
+    case = {k: v for k, v in CASE.items()}
+    t, curve = median_time(lambda: amplitude_curve(case, progress=False), max(1, repeat // 2))
+    single, _ = median_time(lambda: run_case(CASE), 3)
+    return {"name": "amplitude curve", "what": f"amplitude curve at {len(curve.rows)} amplitudes, in-process",
+            "median": t, "floor": len(curve.rows) * single, "floor_what": f"{len(curve.rows)} × one critical speed"}
+
+
+def reproduce_quick(jobs: int, repeat: int, quick: bool = True) -> dict:
+    def once():
+        with tempfile.TemporaryDirectory() as out:
+            reproduce(out, quick=quick, jobs=jobs, progress=False)
+    t, _ = median_time(once, repeat)
+    name = "reproduce quick" if quick else "reproduce full"
+    return {"name": name, "what": f"`railhunt reproduce{' --quick' if quick else ''} --jobs {jobs}`", "median": t,
+            "floor": None, "floor_what": ""}
+
+
+def time_integration(repeat: int, seconds: float = 2.0, step: float = 1e-3) -> dict:
+    """Trapezoidal rule, 1 ms steps, from the curving equilibrium at 300 km/h with a 0.05 m/s lateral kick."""
+    run = run_case({**CASE, "v_max_kmh": 160.0})
+    built = run.built
+    stability_at(built, 300 / KMH, run.built.mbs.variables["U_y"])
+    mbs = built.mbs
+    initial = exu.ConfigurationType.Initial
+    q0 = mbs.systemData.GetODE2Coordinates(initial)
+
+    def once():
+        v = np.zeros(len(q0))
+        v[mbs.GetNodeODE2Index(built.nodes["wheelset1"]) + 1] = 0.05
+        mbs.systemData.SetODE2Coordinates(q0, initial)
+        mbs.systemData.SetODE2Coordinates_t(v.tolist(), initial)
+        ss = exu.SimulationSettings()
+        ss.solution.file.write = False
+        ss.timeIntegration.endTime = seconds
+        ss.timeIntegration.numberOfSteps = int(round(seconds / step))
+        ss.timeIntegration.verboseMode = 0
+        assert mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.TrapezoidalIndex2)
+    t, _ = median_time(once, max(1, repeat // 2))
+    return {"name": "time integration", "what": f"time integration, profiles, 300 km/h, {step * 1e3:g} ms steps "
+            f"(simulated s per wall s: {seconds / t:.2f})", "median": t, "floor": None, "floor_what": "",
+            "rate": seconds / t}
+
+
+def parallel(jobs: int) -> dict:
+    cases = [{**CASE, "radius": r, "wind": w} for r in (5000.0, 7000.0, 9000.0) for w in ("none", "outer")]
+    serial, _ = median_time(lambda: run_study(critical_speed_case, cases, jobs=1, progress=False), 1)
+    par, _ = median_time(lambda: run_study(critical_speed_case, cases, jobs=jobs, progress=False), 1)
+    return {"name": "parallel efficiency", "what": f"sweep of {len(cases)} cases on {jobs} workers "
+            f"(serial {serial:.2f} s; efficiency {serial / (jobs * par):.2f})", "median": par, "floor": serial / jobs,
+            "floor_what": f"serial / {jobs}", "rate": serial / (jobs * par)}
 
 
 def shares() -> dict[str, float]:
@@ -49,40 +148,46 @@ def shares() -> dict[str, float]:
         return sum(t for key, t in cumulative.items() if key.endswith(f"{module.__name__.replace('.', '/')}.py:{name}"))
 
     return {"equilibrium (static solver)": of(equilibrium, "solve_equilibrium") / total,
-            "linearization (ComputeLinearizedSystem)": of(linear, "linearize") / total,
-            "eigen solve": of(linear, "eigen") / total,
-            "total profiled (s)": total}
+            "linearization (ComputeLinearizedSystem, describing gains)": of(linear, "linearize") / total,
+            "eigen solve": of(linear, "eigen") / total}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--reproduce", choices=("quick", "full", "both", "none"), default="quick")
-    parser.add_argument("--reproduce-repeat", type=int, default=1)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--only", default="", help="comma-separated target names (default: all)")
     args = parser.parse_args()
     machine = f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} {platform.python_version()}"
-    times, vcr = critical_speed_times(args.repeat)
-    rows = [("one critical speed (default vehicle, R 6000 m, cant 0.06 m, wind outer 10.7 m/s, scan 150-600 km/h)",
-             statistics.median(times), len(times))]
-    s = shares()
-    modes = {"quick": [True], "full": [False], "both": [True, False], "none": []}[args.reproduce]
-    for quick in modes:
-        durations = []
-        for _ in range(args.reproduce_repeat):
-            with tempfile.TemporaryDirectory() as out:
-                start = time.perf_counter()
-                reproduce(out, quick=quick, jobs=args.jobs, progress=False)
-                durations.append(time.perf_counter() - start)
-        rows.append((f"railhunt reproduce{' --quick' if quick else ''} (jobs {args.jobs})", statistics.median(durations),
-                     len(durations)))
-    print(f"Machine: {machine}; critical speed found: {vcr} km/h\n")
-    print("| task | median (s) | runs |\n|---|---|---|")
-    for name, median, n in rows:
-        print(f"| {name} | {median:.2f} | {n} |")
-    print("\n| share of one critical speed | |\n|---|---|")
-    for name, value in s.items():
-        print(f"| {name} | {value:.2f} |" if "(s)" in name else f"| {name} | {100 * value:.0f} % |")
+    only = set(filter(None, args.only.split(",")))
+    plan = [("critical speed", lambda: critical_speed_in_process(args.repeat)),
+            ("process", lambda: critical_speed_process(args.repeat)),
+            ("amplitude curve", lambda: amplitude(args.repeat)),
+            ("time integration", lambda: time_integration(args.repeat)),
+            ("parallel efficiency", lambda: parallel(args.jobs))]
+    if args.reproduce in ("quick", "both"):
+        plan.append(("reproduce quick", lambda: reproduce_quick(args.jobs, 1)))
+    if args.reproduce in ("full", "both"):
+        plan.append(("reproduce full", lambda: reproduce_quick(args.jobs, 1, quick=False)))
+    rows = [f() for name, f in plan if not only or name in only]
+    print(f"Machine: {machine}\n")
+    print("| task | median (s) | floor (s) | ratio | target |\n|---|---|---|---|---|")
+    for r in rows:
+        target = TARGETS.get(r["name"])
+        if r["name"] in ("time integration", "parallel efficiency"):
+            verdict = f"≥ {target} ({'met' if r['rate'] >= target else 'not met'})"
+        elif target is not None:
+            verdict = f"≤ {target} s ({'met' if r['median'] <= target else 'not met'})"
+        else:
+            verdict = "—"
+        floor = "—" if r["floor"] is None else f"{r['floor']:.3f} ({r['floor_what']})"
+        ratio = "—" if r["floor"] is None else f"{r['median'] / r['floor']:.1f}×"
+        print(f"| {r['what']} | {r['median']:.3f} | {floor} | {ratio} | {verdict} |")
+    if not only or "critical speed" in only:
+        print("\n| share of one critical speed (cProfile) | |\n|---|---|")
+        for name, value in shares().items():
+            print(f"| {name} | {100 * value:.0f} % |")
 
 
 if __name__ == "__main__":
