@@ -29,10 +29,11 @@ import math
 import numbers
 import time
 from dataclasses import dataclass
+from functools import partial
 
 from vehicle.model import load_model
 
-from .cases import CASE_KEYS, CENSORED, critical_speed_case
+from .cases import CASE_KEYS, CENSORED, case_inputs, critical_speed_case
 from .study import run_study
 
 ROW_KEYS = ("amplitude_mm", "status", "critical_speed_kmh", "frequency_hz", "limit_kmh", "error")
@@ -151,12 +152,12 @@ def check_amplitudes(amplitudes_mm, y_max_mm: float = 12.0) -> list[float]:
 
 
 def amplitude_curve(case: dict, amplitudes_mm=DEFAULT_AMPLITUDES_MM, *, csv_path=None, jobs: int = 1,
-                    executor=None, progress: bool = True) -> AmplitudeCurve:
+                    executor=None, progress: bool = True, names=None) -> AmplitudeCurve:
     """V_cr(A) of ``case`` (a stability.cases case) at each amplitude A (mm): ``critical_speed_case``
     of copies of the case with ``contact_linearization="describing"`` and ``contact_amplitude =
     A/1000``, through :func:`stability.study.run_study` (``csv_path``, ``jobs``, ``executor``,
-    ``progress`` as there: parallel and resumable). A case that fails comes back as a row with
-    ``error``; the others go on."""
+    ``progress`` as there: parallel and resumable; ``names`` as in stability.paper.sweep). A case
+    that fails comes back as a row with ``error``; the others go on."""
     if not isinstance(case, dict) or "model" not in case:
         raise ValueError(f"case: expected a dict with at least 'model', got {case!r}")
     if case.get("contact_linearization", "describing") != "describing":
@@ -168,7 +169,8 @@ def amplitude_curve(case: dict, amplitudes_mm=DEFAULT_AMPLITUDES_MM, *, csv_path
     cases = [{**case, "contact_linearization": "describing", "contact_amplitude": a / 1000.0} for a in amplitudes]
     start = time.perf_counter()
     results = run_study(critical_speed_case, cases, csv_path=csv_path, jobs=jobs, executor=executor,
-                        progress=progress, desc="amplitude curve")
+                        progress=progress, desc="amplitude curve",
+                        key=None if names is None else partial(case_inputs, names=names))
     elapsed = time.perf_counter() - start
     rows = []
     for a, r in zip(amplitudes, results):

@@ -6,11 +6,23 @@ track), ``cant`` (m), the wind — either ``wind`` ('none', 'outer', 'inner', 'l
 rail, − towards the inner one, as the paper's Table 4; on straight track + blows to the left) —,
 optional ``direction`` ('left'), ``v_min_kmh``, ``v_max_kmh``, ``step_kmh``; every other key is a
 model parameter override.
+
+Every case is checked before it is computed (:func:`resolve_case`; a study checks all of its cases
+before it runs any): every key must be known, every number finite and in its stated range
+(:data:`SPEED_RANGE_KMH`, :data:`MAX_SCAN_SPEEDS`, :data:`MIN_RADIUS`, :data:`MAX_CANT`,
+:data:`MAX_WIND_SPEED`, the aero table's yaw-angle range at the lowest speed, the model's
+parameter ranges). With ``wind`` given, ``wind_speed`` is a speed (≥ 0, the direction is
+``wind``); without it, it is signed (the paper's convention). :func:`case_inputs` is what a
+critical-speed row depends on — the study's resume key (stability.study).
 """
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
+import numbers
 from dataclasses import dataclass
+from pathlib import Path
 
 from aero.wind import Wind, lateral_air_velocity
 from vehicle.builder import BuiltVehicle, build
@@ -23,24 +35,234 @@ from .equilibrium import KMH
 CASE_KEYS = ("model", "radius", "cant", "wind", "wind_speed", "direction", "v_min_kmh", "v_max_kmh", "step_kmh")
 WIND_SPEED = 10.7  # m/s, the paper's crosswind: the default speed of a named wind
 DEFAULT_SCAN_KMH = (100.0, 600.0, 20.0)  # v_min, v_max, scan step
+WINDS = ("none", "outer", "inner", "left", "right")
+DIRECTIONS = ("left", "right")
+SPEED_RANGE_KMH = (1.0, 800.0)  # vehicle speeds (km/h): creep forces ∝ 1/V below, no wheel-rail data above
+MAX_SCAN_SPEEDS = 1000          # speeds of one scan ((v_max − v_min)/step + 1) at most
+MIN_RADIUS = 150.0              # m: below it a wheelset cannot curve within the contact table (flange, ±12 mm)
+MAX_CANT = 0.2                  # m: above the 180 mm of EN 13803 and any line in service
+MAX_CANT_RATIO = 0.15           # cant / (2·half_gauge) at most (a cant angle of 8.6°)
+MAX_WIND_SPEED = 50.0           # m/s: beyond any operating limit (trains stop at about 30 m/s)
+FILE_PARAMETERS = ("wheel_profile", "rail_profile", "aero_table")   # parameters that name input files
 
 
-def wind_of(case: dict, track: Track) -> Wind:
-    """The case's wind (see module doc)."""
-    name = case.get("wind")
-    if name is not None:
-        return Wind(0.0) if name == "none" else Wind(abs(float(case.get("wind_speed", WIND_SPEED))), name)
-    value = float(case.get("wind_speed", 0.0))
+def _namer(names):
+    names = names or {}
+    return lambda key: names.get(key, key)
+
+
+def _number(case: dict, key: str, default, name, unit: str) -> float:
+    value = case.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name(key)} = {value!r}: expected a number ({unit})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name(key)} = {value!r} {unit}: must be a finite number")
+    return value
+
+
+def scan_of(case: dict, names=None) -> tuple[float, float, float]:
+    """(v_min, v_max, step) in km/h of the case, checked: SPEED_RANGE_KMH, v_min < v_max, step > 0
+    and at most MAX_SCAN_SPEEDS speeds."""
+    name = _namer(names)
+    v_min, v_max, step = (_number(case, k, d, name, "km/h") for k, d in
+                          zip(("v_min_kmh", "v_max_kmh", "step_kmh"), DEFAULT_SCAN_KMH))
+    lo, hi = SPEED_RANGE_KMH
+    for key, v in (("v_min_kmh", v_min), ("v_max_kmh", v_max)):
+        if not lo <= v <= hi:
+            raise ValueError(f"{name(key)} = {v:g} km/h: must be in [{lo:g}, {hi:g}] km/h")
+    if not v_min < v_max:
+        raise ValueError(f"{name('v_min_kmh')} = {v_min:g} km/h, {name('v_max_kmh')} = {v_max:g} km/h: "
+                         f"need {name('v_min_kmh')} < {name('v_max_kmh')}")
+    if not step > 0:
+        raise ValueError(f"{name('step_kmh')} = {step:g} km/h: must be > 0")
+    count = math.ceil((v_max - v_min) / step) + 1
+    if count > MAX_SCAN_SPEEDS:
+        raise ValueError(f"{name('step_kmh')} = {step:g} km/h: the scan {v_min:g}–{v_max:g} km/h would examine "
+                         f"{count} speeds, more than {MAX_SCAN_SPEEDS}; use a step ≥ "
+                         f"{(v_max - v_min) / (MAX_SCAN_SPEEDS - 1):.3g} km/h")
+    return v_min, v_max, step
+
+
+def cant_limit(half_gauge: float) -> float:
+    """The largest cant (m) allowed on a track whose rail contact points are 2·half_gauge apart."""
+    return min(MAX_CANT, MAX_CANT_RATIO * 2 * half_gauge)
+
+
+def track_of(case: dict, model: Model, names=None) -> Track:
+    """The case's track, checked: radius ≥ MIN_RADIUS or inf, 0 ≤ cant ≤ cant_limit, cant 0 when straight."""
+    name = _namer(names)
+    radius = case.get("radius", math.inf)
+    if isinstance(radius, str) and radius.strip().lower() in ("inf", "infinity"):
+        radius = math.inf
+    if isinstance(radius, bool) or not isinstance(radius, numbers.Real) or math.isnan(radius):
+        raise ValueError(f"{name('radius')} = {radius!r}: expected a number of metres ≥ {MIN_RADIUS:g} or inf "
+                         "(straight track)")
+    radius = float(radius)
+    if radius != math.inf and not radius >= MIN_RADIUS:
+        raise ValueError(f"{name('radius')} = {radius:g} m: must be ≥ {MIN_RADIUS:g} m or inf (straight track); "
+                         f"below {MIN_RADIUS:g} m the model is not valid (a wheelset could not curve within the "
+                         "contact table)")
+    direction = case.get("direction", "left")
+    if direction not in DIRECTIONS:
+        raise ValueError(f"{name('direction')} = {direction!r}: must be one of {list(DIRECTIONS)}")
+    cant = _number(case, "cant", 0.0, name, "m")
+    half_gauge = float(model.parameters.get("half_gauge", 0.7465))
+    if math.isinf(radius) and cant != 0:
+        raise ValueError(f"{name('cant')} = {cant:g} m on straight track: must be 0")
+    limit = cant_limit(half_gauge)
+    if not 0 <= cant <= limit:
+        raise ValueError(f"{name('cant')} = {cant:g} m: must be in [0, {limit:g}] m (at most {MAX_CANT:g} m, and "
+                         f"{MAX_CANT_RATIO:g} of the distance between the rail contact points 2·half_gauge = "
+                         f"{2 * half_gauge:g} m)")
+    return Track(radius=radius, direction=direction, cant=cant, cant_base=half_gauge)
+
+
+def wind_of(case: dict, track: Track, names=None) -> Wind:
+    """The case's wind (see module doc), checked: a named wind's speed in [0, MAX_WIND_SPEED] m/s,
+    a signed speed within ± MAX_WIND_SPEED."""
+    name = _namer(names)
+    towards = case.get("wind")
+    if towards is not None:
+        if towards not in WINDS:
+            raise ValueError(f"{name('wind')} = {towards!r}: must be one of {list(WINDS)}")
+        speed = _number(case, "wind_speed", WIND_SPEED, name, "m/s")
+        if not 0 <= speed <= MAX_WIND_SPEED:
+            raise ValueError(f"{name('wind_speed')} = {speed:g} m/s: must be in [0, {MAX_WIND_SPEED:g}] m/s (a speed: "
+                             f"the direction is given by {name('wind')}, here {towards!r})")
+        if towards == "none":
+            return Wind(0.0)
+        if towards in ("outer", "inner") and math.isinf(track.radius):
+            raise ValueError(f"{name('wind')} = {towards!r} is undefined on straight track: use 'left' or 'right'")
+        return Wind(speed, towards)
+    value = _number(case, "wind_speed", 0.0, name, "m/s")
+    if not abs(value) <= MAX_WIND_SPEED:
+        raise ValueError(f"{name('wind_speed')} = {value:g} m/s: must be in [-{MAX_WIND_SPEED:g}, {MAX_WIND_SPEED:g}] "
+                         "m/s (signed: + towards the outer rail, or the left on straight track)")
     if math.isinf(track.radius):
         return Wind(abs(value), "left" if value >= 0 else "right")
     return Wind.from_signed(value)
 
 
-def track_of(case: dict, model: Model) -> Track:
-    radius = case.get("radius", math.inf)
-    radius = math.inf if isinstance(radius, str) and radius.lower() == "inf" else float(radius)
-    return Track(radius=radius, direction=case.get("direction", "left"), cant=float(case.get("cant", 0.0)),
-                 cant_base=model.parameters.get("half_gauge", 0.7465))
+def check_aero_coverage(model: Model, U_y: float, v_min_kmh: float, names=None) -> None:
+    """ValueError unless the model's aero table covers the wind's yaw angle atan(|U_y|/V) at the
+    lowest speed (km/h) the case examines."""
+    if U_y == 0 or not model.spec.aero.enabled:
+        return
+    from aero.coefficients import default_table, load_table
+
+    name = _namer(names)
+    table = default_table() if model.spec.aero.table is None else load_table(model.spec.aero.table)
+    beta = math.atan2(abs(U_y), v_min_kmh / KMH)
+    if beta > table.beta_max * (1 + 1e-12):
+        allowed = v_min_kmh / KMH * math.tan(table.beta_max)
+        raise ValueError(f"{name('wind_speed')} = {abs(U_y):g} m/s: at {v_min_kmh:g} km/h ({name('v_min_kmh')}) its yaw "
+                         f"angle is {math.degrees(beta):.1f}°, the aero table {model.spec.aero.table or 'shipped'} "
+                         f"covers 0–{math.degrees(table.beta_max):g}°: allowed wind speeds ≤ {allowed:.3g} m/s "
+                         f"there (or a higher {name('v_min_kmh')})")
+
+
+@dataclass
+class ResolvedCase:
+    """A checked case: the model, its track and wind, the lateral air velocity (m/s) and the scan (km/h)."""
+
+    model: Model
+    track: Track
+    wind: Wind
+    U_y: float
+    scan_kmh: tuple[float, float, float]
+
+
+def resolve_case(case: dict, names=None) -> ResolvedCase:
+    """Check every key of the case (module doc) before anything is computed; ``names`` maps case keys
+    to how the user wrote them (e.g. 'v_min_kmh' → '--v-min') for the messages."""
+    if not isinstance(case, dict) or "model" not in case:
+        raise ValueError(f"case: expected a dict with at least 'model' (and {list(CASE_KEYS[1:])} or model "
+                         f"parameters), got {case!r}")
+    overrides = {k: v for k, v in case.items() if k not in CASE_KEYS}
+    model = load_model(case["model"], overrides)
+    scan = scan_of(case, names)
+    track = track_of(case, model, names)
+    wind = wind_of(case, track, names)
+    U_y = lateral_air_velocity(wind, track.curvature)
+    check_aero_coverage(model, U_y, scan[0], names)
+    return ResolvedCase(model, track, wind, U_y, scan)
+
+
+def validate_cases(cases, names=None) -> None:
+    """Check every case (resolve_case); stability.study.InvalidCases listing all the invalid ones."""
+    from .study import InvalidCases
+
+    problems = []
+    for i, case in enumerate(cases):
+        try:
+            resolve_case(case, names)
+        except ValueError as exc:
+            problems.append((i, case, str(exc)))
+    if problems:
+        raise InvalidCases(problems, len(cases), cases)
+
+
+@functools.lru_cache(maxsize=256)
+def _file_digest(path: str, size: int, mtime_ns: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def file_digest(path) -> str:
+    """SHA-256 of a file's contents (cached by path, size and modification time)."""
+    st = Path(path).stat()
+    return _file_digest(str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+
+
+_CODE_PACKAGES = ("wheelrail", "aero", "vehicle", "models")
+_CODE_MODULES = ("cases.py", "critical.py", "equilibrium.py", "linear.py")   # of stability/
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """What of the code and its libraries a critical speed depends on: railhunt's version, the
+    versions of Exudyn, NumPy and SciPy, and a digest of the computing modules' sources and the
+    shipped data (profiles, creep tables, aero table)."""
+    from importlib import metadata
+
+    import exudyn
+    import numpy
+    import scipy
+
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    files = [f for pkg in _CODE_PACKAGES for f in sorted((root / pkg).rglob("*"))
+             if f.is_file() and "__pycache__" not in f.parts and f.suffix not in (".pyc", ".png")]
+    files += [root / "stability" / m for m in _CODE_MODULES]
+    for f in files:
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    try:
+        version = metadata.version("railhunt")
+    except metadata.PackageNotFoundError:
+        version = "unknown"
+    return (f"railhunt {version}; exudyn {exudyn.__version__}; numpy {numpy.__version__}; scipy {scipy.__version__}; "
+            f"source {h.hexdigest()[:16]}")
+
+
+def case_inputs(case: dict, names=None) -> dict:
+    """Everything a critical-speed row depends on, after checking the case (resolve_case): the fully
+    resolved parameters, track, wind and scan, the content hashes of the model script and of every
+    input file, and the code version — the resume key of a study (stability.study)."""
+    r = resolve_case(case, names)
+    files = {}
+    for key in FILE_PARAMETERS:
+        path = r.model.parameters.get(key)
+        if path:
+            files[key] = file_digest(path)
+    script = getattr(r.model.module, "__file__", None)
+    return {"model": r.model.name, "script": None if script is None else file_digest(script),
+            "parameters": {k: v if isinstance(v, (bool, int, float, str)) or v is None else repr(v)
+                           for k, v in sorted(r.model.parameters.items())},
+            "files": files,
+            "track": {"radius": "inf" if math.isinf(r.track.radius) else r.track.radius,
+                      "direction": r.track.direction, "cant": r.track.cant, "cant_base": r.track.cant_base},
+            "wind": {"speed": r.wind.speed, "towards": r.wind.towards, "U_y": r.U_y},
+            "scan_kmh": list(r.scan_kmh), "code": code_version()}
 
 
 @dataclass
@@ -54,17 +276,13 @@ class CaseRun:
     result: CriticalSpeed
 
 
-def run_case(case: dict) -> CaseRun:
-    """Critical speed of one case (see module doc)."""
-    overrides = {k: v for k, v in case.items() if k not in CASE_KEYS}
-    model = load_model(case["model"], overrides)
-    track = track_of(case, model)
-    wind = wind_of(case, track)
-    built = build(model.spec, track)
-    v_min, v_max, step = (case.get(k, d) for k, d in zip(("v_min_kmh", "v_max_kmh", "step_kmh"), DEFAULT_SCAN_KMH))
-    result = critical_speed(built, lateral_air_velocity(wind, track.curvature),
-                            v_min=v_min / KMH, v_max=v_max / KMH, step=step / KMH)
-    return CaseRun(model, track, wind, built, result)
+def run_case(case: dict, names=None) -> CaseRun:
+    """Critical speed of one case (see module doc), checked first (resolve_case)."""
+    r = resolve_case(case, names)
+    built = build(r.model.spec, r.track)
+    v_min, v_max, step = r.scan_kmh
+    result = critical_speed(built, r.U_y, v_min=v_min / KMH, v_max=v_max / KMH, step=step / KMH)
+    return CaseRun(r.model, r.track, r.wind, built, result)
 
 
 CENSORED = ("stable", "equilibrium_limit", "amplitude_limit")  # statuses whose response is only a lower bound: limit_kmh
@@ -84,10 +302,13 @@ def critical_speed_case(case: dict) -> dict:
         "critical_speed_kmh": s["critical_speed_kmh"],
         "frequency_hz": s["frequency_hz"],
         "limit_kmh": r.scan[-1].speed * KMH if r.status == "stable" else s["no_equilibrium_above_kmh"],
-        "crossings": ";".join(f"{c['speed_kmh']:.2f}:{c['becomes']}" for c in s["damping_crossings"]),
+        "crossings": ";".join(f"{c['speed_kmh']:.2f}:{c['becomes']}" for c in s["damping_crossings"]) or None,
         "refined": s["damping_crossings"][0]["refined"] if r.status == "critical" else None,
         "limit_reason": s["limit_reason"],
         "linearization": s["linearization"]["mode"],
         "amplitude_mm": s["linearization"]["amplitude_mm"],
         "elapsed_s": s["elapsed_s"],
     }
+
+
+critical_speed_case.inputs = case_inputs   # run_study checks every case with it and keys its rows by it

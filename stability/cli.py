@@ -37,6 +37,7 @@ class CommandResult:
     data: dict
     text: str
     files: list[Path] = field(default_factory=list)
+    exit_code: int = 0    # 1: the command ran but produced nothing usable (e.g. every case of a study failed)
 
 
 def _json_default(value):
@@ -76,20 +77,48 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def os_error_text(exc: OSError) -> str:
+    """One line for an operating-system error: the file and what went wrong."""
+    if exc.strerror and (exc.filename or exc.filename2):
+        where = f"{exc.filename}" + (f" → {exc.filename2}" if exc.filename2 else "")
+        return f"{where}: {exc.strerror}"
+    return str(exc) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit code: 0 done, 1 nothing usable came out (every case of a
+    study failed), 2 refused input (one line, or a list for a study, on stderr), 3 an internal
+    error, 130 interrupted. ``--debug`` (before the command) shows the traceback instead."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command if command in COMMAND_MODULES else None)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:          # argparse printed the usage and its error (or the help)
+        return exc.code if isinstance(exc.code, int) else 2
+    prefix = f"railhunt {args.command}: "
     try:
         result = args.run(args)
-    except (ValueError, RuntimeError, FileNotFoundError) as exc:
+    except KeyboardInterrupt:
         if args.debug:
             raise
-        print(f"railhunt {args.command}: error: {exc}", file=sys.stderr)
+        print(prefix + "interrupted (a study's CSV keeps every case finished so far; rerun to resume)",
+              file=sys.stderr)
+        return 130
+    except (ValueError, RuntimeError, OSError) as exc:
+        if args.debug:
+            raise
+        text = os_error_text(exc) if isinstance(exc, OSError) else str(exc)
+        print(prefix + "error: " + text, file=sys.stderr)
         return 2
+    except Exception as exc:  # noqa: BLE001 - no traceback reaches a user without --debug
+        if args.debug:
+            raise
+        print(prefix + f"internal error: {type(exc).__name__}: {exc} (rerun as 'railhunt --debug {args.command} "
+              "...' for the traceback)", file=sys.stderr)
+        return 3
     print(to_json(result.data) if args.json else result.text)
-    return 0
+    return result.exit_code
 
 
 if __name__ == "__main__":

@@ -7,9 +7,11 @@ the single commands and a user's script share one implementation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
+
 import numpy as np
 
-from .cases import CENSORED, WIND_SPEED, CaseRun, critical_speed_case, run_case
+from .cases import CENSORED, WIND_SPEED, CaseRun, case_inputs, critical_speed_case, run_case
 from .critical import root_locus
 from .doe import PAPER_TABLE4, Factor, doe_cases, orthogonal_array_l25, range_analysis
 from .equilibrium import KMH
@@ -114,13 +116,15 @@ def equivalent_conicity_of(model: str, overrides: dict, amplitude: float = 3e-3)
 
 
 def sweep(model: str, overrides: dict, axes: dict, *, csv_path=None, jobs=1, executor=None, progress=True,
-          desc="sweep") -> list[dict]:
+          desc="sweep", names=None) -> list[dict]:
     """Critical speed over the Cartesian product of ``axes`` (name → values; names as in a case of
     stability.cases: 'radius', 'cant', 'wind' (names), 'wind_speed', 'layout' or any model parameter);
-    the last axis varies fastest; one CSV row per case."""
+    the last axis varies fastest; one CSV row per case. Every case is checked before any runs
+    (stability.study.InvalidCases lists the invalid ones); ``names``: case key → how the user wrote
+    it, for those messages."""
     cases = [{"model": model, **STUDY_SCAN_KMH, **overrides, **combo} for combo in grid_cases(**axes)]
     return run_study(critical_speed_case, cases, csv_path=csv_path, jobs=jobs, executor=executor,
-                     progress=progress, desc=desc)
+                     progress=progress, desc=desc, key=None if names is None else partial(case_inputs, names=names))
 
 
 def amplitude_curves(model: str, overrides: dict, radius: float, cant: float, *, winds=tuple(WINDS),

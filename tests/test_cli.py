@@ -82,3 +82,80 @@ def test_render_writes_a_picture(tmp_path):
     assert main(["render", "paper_vehicle", "--set", "contact=cone", "--image", str(path)]) == 0
     image = matplotlib.image.imread(path)
     assert image.shape[:2] == (700, 1200) and image.std() > 0.01
+
+
+SWEEP = ["--radius", "inf", "--cant", "0", "--param", "ky=0.5e6,1e6", "--set", "kpsi=1e6", *FAST, "--no-progress"]
+
+
+def csv_rows(path):
+    import csv
+
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_sweep_recomputes_the_rows_of_a_changed_model_script(capsys, tmp_path):
+    from pathlib import Path
+
+    import models.single_wheelset
+
+    script = tmp_path / "wheelset.py"
+    source = Path(models.single_wheelset.__file__).read_text()
+    script.write_text(source)
+    first = run_json(capsys, "sweep", str(script), *SWEEP, "--out", str(tmp_path / "a"))
+    heavier = source.replace('"yaw_inertia": Parameter(1000.0,', '"yaw_inertia": Parameter(1500.0,')
+    assert heavier != source
+    script.write_text(heavier)
+    again = run_json(capsys, "sweep", str(script), *SWEEP, "--out", str(tmp_path / "a"))
+    fresh = run_json(capsys, "sweep", str(script), *SWEEP, "--out", str(tmp_path / "b"))
+    speeds = [[r["critical_speed_kmh"] for r in d["rows"]] for d in (first, again, fresh)]
+    assert speeds[1] == speeds[2] and speeds[1] != speeds[0]          # never the stale rows
+    rows = csv_rows(tmp_path / "a" / "sweep.csv")
+    assert [float(r["ky"]) for r in rows] == [0.5e6, 1e6]                # replaced, not doubled
+    assert [float(r["critical_speed_kmh"]) for r in rows] == speeds[2]
+
+
+def test_sweep_checks_every_case_before_computing_any(capsys, tmp_path):
+    assert main(["sweep", "single_wheelset", *SWEEP, "--param", "stiffness=1,2", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("railhunt sweep: error: 4 of 4 cases are invalid (nothing was computed):")
+    assert "unknown parameter(s) ['stiffness']" in err and "Traceback" not in err
+    assert not (tmp_path / "sweep.csv").exists()
+    assert main(["compare", "paper_vehicle", "--layouts", "paper,nope", "--set", "contact=cone", "--wind", "none",
+                 *FAST, "--no-progress", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "1 of 2 cases is invalid" in err and "case 2 (layout=nope): unknown bogie template 'nope'" in err
+    assert not (tmp_path / "layouts.csv").exists()
+
+
+def test_a_failed_case_is_an_error_row_never_stable(capsys, tmp_path, monkeypatch):
+    import stability.cases
+    from stability.equilibrium import EquilibriumError
+
+    real = stability.cases.critical_speed
+
+    def failing(built, *args, **kwargs):
+        if built.spec.elements[0].stiffness[1] == 1e6:
+            raise EquilibriumError("no equilibrium at 100 km/h (test)")
+        return real(built, *args, **kwargs)
+
+    monkeypatch.setattr(stability.cases, "critical_speed", failing)
+    data = run_json(capsys, "sweep", "single_wheelset", *SWEEP, "--out", str(tmp_path))
+    assert [r.get("status") for r in data["rows"]] == ["critical", None]
+    assert data["rows"][1]["error"] == "EquilibriumError: no equilibrium at 100 km/h (test)"
+    rows = csv_rows(tmp_path / "sweep.csv")
+    assert rows[1]["status"] == "" and rows[1]["error"].startswith("EquilibriumError")
+    assert all(cell != "'" for r in rows for cell in r.values())        # empty cells are empty
+    assert main(["sweep", "single_wheelset", *SWEEP[:5], "ky=1e6", *SWEEP[6:], "--out", str(tmp_path / "x")]) == 1
+    out = capsys.readouterr().out
+    assert "error: EquilibriumError" in out and "every case failed" in out and "stable" not in out
+
+
+def test_a_busy_results_file_is_refused(capsys, tmp_path):
+    from stability.study import _Lock
+
+    with _Lock(tmp_path / "sweep.csv"):
+        assert main(["sweep", "single_wheelset", *SWEEP, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "sweep.csv is being written by process" in err and "another --out" in err
+    assert not (tmp_path / "sweep.csv").exists()

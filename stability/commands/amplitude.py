@@ -5,8 +5,8 @@ from __future__ import annotations
 from stability.amplitude import DEFAULT_AMPLITUDES_MM, amplitude_curve
 from stability.cli import CommandResult
 
-from .options import (add_model_arguments, add_scan_arguments, add_study_arguments, case_base, model_from,
-                      operating_description, track_from, wind_from, write_json)
+from .options import (CLI_NAMES, add_model_arguments, add_scan_arguments, add_study_arguments, case_base,
+                      failure_lines, model_from, operating_description, track_from, wind_from, write_json)
 
 NAME = "amplitude"
 HELP = "critical speed against contact amplitude A (describing function): quasi-linear bifurcation diagram"
@@ -42,7 +42,8 @@ def run(args) -> CommandResult:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         csv_path = args.out / "amplitude_curve.csv"
-    curve = amplitude_curve(case, amplitudes, csv_path=csv_path, jobs=args.jobs, progress=not args.no_progress)
+    curve = amplitude_curve(case, amplitudes, csv_path=csv_path, jobs=args.jobs, progress=not args.no_progress,
+                            names=CLI_NAMES)
     # the model's parameters as the curve used them: describing linearization, amplitude = the rows'
     parameters = {**{k: v for k, v in model.parameters.items() if k != "contact_amplitude"},
                   "contact_linearization": "describing"}
@@ -58,7 +59,9 @@ def run(args) -> CommandResult:
         png = args.out / "amplitude_curve.png"
         ax.figure.savefig(png, dpi=120)
         files.append(png)
-    return CommandResult(data, "\n".join(text_lines(curve, data, args) + [f"wrote {f}" for f in files]), files)
+    return CommandResult(data, "\n".join(text_lines(curve, data, args) + [f"wrote {f}" for f in files]
+                                         + failure_lines(curve.rows)), files,
+                         exit_code=1 if all(r["error"] for r in curve.rows) else 0)
 
 
 def text_lines(curve, data: dict, args) -> list[str]:

@@ -8,7 +8,8 @@ from stability.cli import CommandResult
 from stability.paper import is_censored, layout_comparison
 from vehicle.model import parse_overrides
 
-from .options import add_model_arguments, add_scan_arguments, add_study_arguments, output_dir
+from .options import (CLI_NAMES, add_model_arguments, add_scan_arguments, add_study_arguments, failure_lines,
+                      output_dir)
 from .sweep import describe
 
 NAME = "compare"
@@ -36,7 +37,7 @@ def run(args) -> CommandResult:
     csv_path = out / "layouts.csv"
     radius = "inf" if math.isinf(args.radius) else args.radius
     rows = layout_comparison(args.model, base, layouts, radius, args.cant, args.wind, csv_path=csv_path,
-                             jobs=args.jobs, progress=not args.no_progress)
+                             jobs=args.jobs, progress=not args.no_progress, names=CLI_NAMES)
     files = [csv_path]
     usable = not any(r.get("error") or not (r["status"] == "critical" or is_censored(r)) for r in rows)
     if usable:
@@ -50,4 +51,6 @@ def run(args) -> CommandResult:
         fig.savefig(out / "layouts.png", dpi=120)
         files.append(out / "layouts.png")
     lines = [f"{r['layout']:20s} wind {r['wind']:6s} {describe(r)}" for r in rows] + [f"wrote {f}" for f in files]
-    return CommandResult({"rows": rows, "files": [str(f) for f in files]}, "\n".join(lines), files)
+    lines += failure_lines(rows)
+    return CommandResult({"rows": rows, "files": [str(f) for f in files]}, "\n".join(lines), files,
+                         exit_code=1 if all(r.get("error") for r in rows) else 0)

@@ -13,6 +13,9 @@ from wheelrail.contact import ContactTable, contact_table
 from wheelrail.profiles import load
 
 KMH = 3.6
+# case keys (stability.cases) → the options that set them, for the messages
+CLI_NAMES = {"model": "MODEL", "radius": "--radius", "cant": "--cant", "direction": "--direction", "wind": "--wind",
+             "wind_speed": "--wind-speed", "v_min_kmh": "--v-min", "v_max_kmh": "--v-max", "step_kmh": "--step"}
 INCLINATIONS = {"1:40": 1.0 / 40.0, "1:20": 1.0 / 20.0, "none": 0.0}
 
 
@@ -136,3 +139,14 @@ def write_json(args, name: str, data: dict) -> list[Path]:
     path = args.out / name
     path.write_text(to_json(data))
     return [path]
+
+
+def failure_lines(rows: list[dict]) -> list[str]:
+    """What to say when cases failed (their rows carry 'error' and no status: never 'stable')."""
+    failed = sum(bool(r.get("error")) for r in rows)
+    if not failed:
+        return []
+    if failed == len(rows):
+        return [f"every case failed ({failed}): nothing to show; see the errors above"]
+    return [f"{failed} of {len(rows)} cases failed (status empty, error in the CSV); a rerun retries them"]
+

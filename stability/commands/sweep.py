@@ -8,7 +8,8 @@ from stability.cli import CommandResult
 from stability.paper import grid_censored, grid_table, is_censored, sweep
 from vehicle.model import parse_overrides
 
-from .options import add_model_arguments, add_scan_arguments, add_study_arguments, output_dir
+from .options import (CLI_NAMES, add_model_arguments, add_scan_arguments, add_study_arguments, failure_lines,
+                      output_dir)
 
 NAME = "sweep"
 HELP = "critical speed over a grid: curve radius × cant × wind × model parameters (resumable CSV)"
@@ -45,7 +46,8 @@ def run(args) -> CommandResult:
             "v_min_kmh": args.v_min, "v_max_kmh": args.v_max, "step_kmh": args.step}
     out = output_dir(args, "sweep")
     csv_path = out / "sweep.csv"
-    rows = sweep(args.model, base, axes, csv_path=csv_path, jobs=args.jobs, progress=not args.no_progress)
+    rows = sweep(args.model, base, axes, csv_path=csv_path, jobs=args.jobs, progress=not args.no_progress,
+                 names=CLI_NAMES)
     files = [csv_path]
     numeric = all(isinstance(r, float) for r in axes["radius"])
     if numeric and len(axes) == 3 and len(axes["radius"]) > 1:
@@ -63,7 +65,9 @@ def run(args) -> CommandResult:
         lines.append(f"{n} of {len(rows)} cases censored: no crossing up to their limit speed (a lower bound of the "
                      f"critical speed; status and limit_kmh in {csv_path.name})")
     lines += [f"wrote {f}" for f in files]
-    return CommandResult({"axes": axes, "rows": rows, "files": [str(f) for f in files]}, "\n".join(lines), files)
+    lines += failure_lines(rows)
+    return CommandResult({"axes": axes, "rows": rows, "files": [str(f) for f in files]}, "\n".join(lines), files,
+                         exit_code=1 if all(r.get("error") for r in rows) else 0)
 
 
 def describe(row: dict) -> str:
