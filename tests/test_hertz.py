@@ -41,23 +41,112 @@ def test_material_bounds_allowed():
 
 
 def test_relative_curvatures_values():
-    A, B = relative_curvatures([0.46, 0.43], [0.0, -1 / 0.5], [1 / 0.3, 1 / 0.08])
+    A, B = relative_curvatures([0.46, 0.43], [0.0, -1 / 0.5], [1 / 0.3, 1 / 0.08], [0.0, 0.0])
     np.testing.assert_allclose(A, [0.5 / 0.46, 0.5 / 0.43], rtol=1e-15)
+    np.testing.assert_allclose(B, [0.5 / 0.3, 0.5 * (1 / 0.08 - 2.0)], rtol=1e-15)
+    # Meusnier: the rolling-direction curvature of the wheel is cos(delta)/r
+    A, B = relative_curvatures([0.46, 0.43], [0.0, -1 / 0.5], [1 / 0.3, 1 / 0.08], [0.05, -1.2])
+    np.testing.assert_allclose(A, [0.5 * np.cos(0.05) / 0.46, 0.5 * np.cos(1.2) / 0.43], rtol=1e-15)
     np.testing.assert_allclose(B, [0.5 / 0.3, 0.5 * (1 / 0.08 - 2.0)], rtol=1e-15)
 
 
 def test_relative_curvatures_conformal_raises_with_values():
     # concave wheel throat (R = 0.30 m) on a rail of R = 0.31 m: B < 0, conformal contact
     with pytest.raises(ValueError, match=r"curv_wheel.*conformal.*-3\.33333, 3\.22581"):
-        relative_curvatures([0.46, 0.46], [0.0, -1 / 0.30], [1 / 0.3, 1 / 0.31])
+        relative_curvatures([0.46, 0.46], [0.0, -1 / 0.30], [1 / 0.3, 1 / 0.31], 0.0)
     with pytest.raises(ValueError, match=r"B = .*> 0"):
-        relative_curvatures(0.46, 0.0, 0.0)
+        relative_curvatures(0.46, 0.0, 0.0, 0.0)
 
 
 @pytest.mark.parametrize("r", [0.0, -0.46, np.inf, np.nan])
 def test_relative_curvatures_bad_radius(r):
     with pytest.raises(ValueError, match="r_rolling"):
-        relative_curvatures(r, 0.0, 1 / 0.3)
+        relative_curvatures(r, 0.0, 1 / 0.3, 0.0)
+
+
+@pytest.mark.parametrize("delta", [np.pi / 2, -2.0, np.nan, np.inf])
+def test_relative_curvatures_bad_contact_angle(delta):
+    with pytest.raises(ValueError, match=r"contact_angle.*\|delta\| < pi/2"):
+        relative_curvatures([0.46, 0.44], 0.0, 1 / 0.3, [0.0, delta])
+
+
+# --- Meusnier: the wheel as a torus or a cone, curvatures from the parametrised surface ---------
+
+
+def _normal_curvature_along_parallel(surface, t0, h=1e-4):
+    """Normal curvature of a surface of revolution X(t, psi) (t: meridian parameter, psi: angle
+    about the axle) in the direction of the parallel circle through X(t0, 0): II(X_psi, X_psi) /
+    I(X_psi, X_psi), with the derivatives by central differences and the unit normal from the cross
+    product of the tangents, oriented into the wheel (curvature > 0 where the wheel is convex).
+    Uses no contact angle and no formula for the curvature."""
+    X = lambda t, psi: np.asarray(surface(t, psi), dtype=float)  # noqa: E731
+    x_psi = (X(t0, h) - X(t0, -h)) / (2 * h)
+    x_psipsi = (X(t0, h) - 2 * X(t0, 0.0) + X(t0, -h)) / h**2
+    x_t = (X(t0 + h, 0.0) - X(t0 - h, 0.0)) / (2 * h)
+    n = np.cross(x_t, x_psi)
+    n /= np.linalg.norm(n)
+    if n @ (np.array([0.0, X(t0, 0.0)[1], 0.0]) - X(t0, 0.0)) < 0:  # orient towards the axle side
+        n = -n
+    return float(x_psipsi @ n / (x_psi @ x_psi))
+
+
+def _torus(R_c, rho):
+    """Wheel whose profile is a circle of radius rho (centre R_c from the axle, the y axis); t is the
+    angle of the profile normal from the radial direction, i.e. the contact angle there."""
+    def X(t, psi):
+        r = R_c + rho * np.cos(t)
+        return (r * np.sin(psi), rho * np.sin(t), -r * np.cos(psi))
+    return X
+
+
+def _cone(r0, delta):
+    """Conical wheel: radius r0 - tan(delta)·s at axial position s; t = s (m)."""
+    def X(t, psi):
+        r = r0 - np.tan(delta) * t
+        return (r * np.sin(psi), t, -r * np.cos(psi))
+    return X
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.05, 0.3, 0.7, 1.0, 1.2, -0.9])
+def test_rolling_curvature_of_a_torus(delta):
+    """Wheel flange as a torus (profile radius 15 mm, centre 0.47 m from the axle): the rolling-
+    direction curvature of the wheel from its parametrisation equals 2 A of relative_curvatures
+    (with a straight rail, the rail contributes nothing to A)."""
+    R_c, rho = 0.47, 0.015
+    kappa = _normal_curvature_along_parallel(_torus(R_c, rho), delta)
+    r = R_c + rho * np.cos(delta)
+    A, _ = relative_curvatures(r, 1 / rho, 1 / 0.3, delta)
+    assert 2 * float(A) == pytest.approx(kappa, rel=1e-6)
+    if abs(delta) > 0.6:  # the old 1/r would be off by > 20 %
+        assert abs(0.5 / r / float(A) - 1) > 0.2
+
+
+@pytest.mark.parametrize("delta", [0.025, 0.05, 0.4, 1.1, 1.3])
+def test_rolling_curvature_of_a_cone(delta):
+    r0 = 0.45
+    kappa = _normal_curvature_along_parallel(_cone(r0, delta), 0.0)
+    A, _ = relative_curvatures(r0, 0.0, 1 / 0.3, delta)
+    assert 2 * float(A) == pytest.approx(kappa, rel=1e-6)
+
+
+def test_flange_hertz_ellipse_from_the_torus_gap():
+    """The gap between a torus wheel at contact angle 1.2 rad and its tangent plane, sampled along
+    the rolling direction and fitted by A x^2, gives the A that the Hertz constants use."""
+    R_c, rho, delta = 0.47, 0.015, 1.2
+    X = _torus(R_c, rho)
+    p0 = np.array(X(delta, 0.0))
+    n = np.array([0.0, -np.sin(delta), np.cos(delta)])  # outward profile normal is (0, sin, -cos)
+    psi = np.linspace(-2e-3, 2e-3, 9)
+    pts = np.array([X(delta, p) for p in psi])
+    x = pts[:, 0] * 1.0
+    gap = (pts - p0) @ n
+    A_fit = np.polyfit(x, gap, 2)[0]
+    r = R_c + rho * np.cos(delta)
+    A, B = relative_curvatures(r, 1 / rho, 0.0, delta)  # flat rail: B = 1/(2 rho)
+    assert float(A) == pytest.approx(A_fit, rel=1e-5)
+    # the ellipse then is a fraction of the one with 1/r (flange: A/A_old = cos 1.2 = 0.36)
+    h_new, h_old = hertz_constants(A, B), hertz_constants(0.5 / r, B)
+    assert float(h_new.a1 / h_old.a1) > 1.2
 
 
 @pytest.mark.parametrize("A, B", [(0.0, 1.0), (1.0, -1.0), (np.nan, 1.0)])
@@ -201,6 +290,6 @@ def test_load_scaling_and_lift():
 
 def test_typical_wheel_rail_contact_size():
     """S1002/UIC60-like tread contact, 70 kN: a ellipse of roughly 6 x 5 mm semi-axes."""
-    A, B = relative_curvatures(0.46, 0.0, 1 / 0.3)
+    A, B = relative_curvatures(0.46, 0.0, 1 / 0.3, 0.025)
     a, b = hertz_constants(A, B).semi_axes(7e4)
     assert 4e-3 < a < 9e-3 and 3e-3 < b < 7e-3 and a > b

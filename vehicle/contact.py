@@ -40,5 +40,7 @@ def virtual_penetration(rigid: ContactTable, wheel_load: float, material: Materi
     if not wheel_load > 0:
         raise ValueError(f"wheel_load = {wheel_load!r} N: must be > 0")
     centre = rigid.evaluate(0.0)
-    A, B = relative_curvatures(centre["r"][0], centre["curv_wheel"][0], centre["curv_rail"][0])
+    # left wheel; its contact angle in the wheel frame is δ − φ (A = cos δ_w / (2 r), Meusnier)
+    A, B = relative_curvatures(centre["r"][0], centre["curv_wheel"][0], centre["curv_rail"][0],
+                               centre["delta"][0] - centre["roll"])
     return REDUCED_PENETRATION * float(hertz_constants(A, B, material).approach(wheel_load))

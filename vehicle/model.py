@@ -63,8 +63,8 @@ COMMON: dict[str, Parameter] = {
     "f22": Parameter(1.0e7, "N", "verification", "lateral creep coefficient for creep=linear"),
     "saturation": Parameter(True, "", "paper eqs. 12-15", "Shen-Hedrick-Elkins saturation on/off"),
     "mu": Parameter(0.3, "-", "typical (dry rail)", "wheel-rail friction coefficient"),
-    "c33": Parameter(0.0, "-", "none: no citable C33 table (see wheelrail.kalker)",
-                     "Kalker spin-spin coefficient C33; 0 sets f33 = 0"),
+    "c33": Parameter("kalker", "-", "Kalker's linear theory, solved by railhunt (wheelrail/data/kalker_c33.csv)",
+                     "Kalker spin-spin coefficient C33: kalker (of each Hertz ellipse) or a number (0 sets f33 = 0)"),
     "dof_set": Parameter("full", "", "DESIGN.md", "full (bounce/pitch free) or paper17 (fixed, as in the paper)",
                          ("full", "paper17")),
 }
@@ -159,9 +159,15 @@ def parse_overrides(items: list[str] | None) -> dict[str, str]:
 def contact_spec(p: dict[str, Any], r0: float, half_gauge: float) -> ContactSpec:
     """ContactSpec from the COMMON parameters of a model (r0, half_gauge: the model's wheel radius and
     contact semi-distance in m)."""
+    c33 = p["c33"]                      # 'kalker' or a number (a string from --set is parsed)
+    if isinstance(c33, str) and c33 != "kalker":
+        try:
+            c33 = float(c33)
+        except ValueError:
+            raise ValueError(f"parameter c33 = {c33!r}: expected 'kalker' or a number >= 0") from None
     return ContactSpec(
         model=p["contact"], wheel=p["wheel_profile"] or None, rail=p["rail_profile"] or None,
         inclination=p["rail_inclination"], y_max=p["contact_y_max"], step=p["contact_step"], blend=p["contact_blend"], approach=p["contact_approach"], gauge=p["gauge"], back_to_back=p["back_to_back"],
         r0=r0, half_gauge=half_gauge, conicity=p["conicity"], creep=p["creep"], f11=p["f11"], f22=p["f22"],
-        saturation=p["saturation"], mu=p["mu"], c33=p["c33"], linearization=p["contact_linearization"],
+        saturation=p["saturation"], mu=p["mu"], c33=c33, linearization=p["contact_linearization"],
         amplitude=p["contact_amplitude"])

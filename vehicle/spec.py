@@ -166,8 +166,9 @@ class ContactSpec:
     half_gauge: lateral semi-distance of the contact points for the cone model (m);
     creep: 'kalker' (coefficients from the Hertz ellipse) or 'linear' (constant f11, f22 in N, f23 =
     f33 = 0); saturation: Shen–Hedrick–Elkins on/off; mu friction coefficient; E (Pa), nu: elastic
-    constants; c33: Kalker's spin–spin coefficient C33 (dimensionless) given by the user, 0 (default)
-    sets f33 = 0 — no citable C33 table ships with railhunt (wheelrail.kalker).
+    constants; c33: Kalker's spin–spin coefficient C33 — "kalker" (default: C33(a/b, ν) of each Hertz
+    ellipse from Kalker's linear theory, wheelrail.kalker.spin_coefficient), or a dimensionless number
+    ≥ 0 used for every contact (0 sets f33 = 0).
     linearization: how the stability analysis linearizes the contact about the equilibrium —
     'describing' (default: every contact function keeps its value at the wheelset's equilibrium
     shift y0 and takes the first-harmonic gain of the rigid geometry at ``amplitude`` as its slope)
@@ -195,7 +196,7 @@ class ContactSpec:
     mu: float = 0.3
     E: float = 2.1e11
     nu: float = 0.28
-    c33: float = 0.0
+    c33: float | str = "kalker"
     linearization: str = "describing"
     amplitude: float = 0.003
 
@@ -210,7 +211,8 @@ class ContactSpec:
             raise ValueError(f"ContactSpec.blend = {self.blend!r}: must be 'region', 'minima' or 'rigid'")
         if self.creep not in ("kalker", "linear"):
             raise ValueError(f"ContactSpec.creep = {self.creep!r}: must be 'kalker' or 'linear'")
-        _positive("ContactSpec", "c33", self.c33, allow_zero=True)
+        if self.c33 != "kalker":
+            _positive("ContactSpec", "c33", self.c33, allow_zero=True)
         _positive("ContactSpec", "approach", self.approach, allow_zero=True)
         for name in ("gauge", "back_to_back", "r0", "y_max", "step", "half_gauge", "f11", "f22", "mu", "E"):
             _positive("ContactSpec", name, getattr(self, name))

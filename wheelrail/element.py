@@ -49,8 +49,9 @@ class CreepOptions:
 
     kind: 'kalker' (coefficients from the Hertz ellipse at the actual normal load) or 'linear'
     (constant f11, f22 in N and f23 = f33 = 0, for verification); saturation: apply Shen–Hedrick–
-    Elkins with friction coefficient mu; c33: Kalker's spin–spin coefficient C33 (0 = f33 off, the
-    default, since no citable C33 table ships with railhunt).
+    Elkins with friction coefficient mu; c33: Kalker's spin–spin coefficient C33 — "kalker" (the
+    default: C33(a/b, ν) of the Hertz ellipse from Kalker's linear theory, wheelrail.kalker), a number
+    ≥ 0 for a fixed C33, 0 for f33 = 0.
     """
 
     kind: str = "kalker"
@@ -59,15 +60,15 @@ class CreepOptions:
     saturation: bool = True
     mu: float = 0.3
     material: Material = Material()
-    c33: float = 0.0
+    c33: float | str = "kalker"
 
     def __post_init__(self):
         if self.kind not in ("kalker", "linear"):
             raise ValueError(f"CreepOptions.kind = {self.kind!r}: must be 'kalker' or 'linear'")
         if not (self.f11 > 0 and self.f22 > 0):
             raise ValueError(f"CreepOptions.f11, f22 = {self.f11!r}, {self.f22!r} N: must be > 0")
-        if not self.c33 >= 0:
-            raise ValueError(f"CreepOptions.c33 = {self.c33!r}: must be >= 0")
+        if not (self.c33 == "kalker" or (isinstance(self.c33, (int, float)) and self.c33 >= 0)):
+            raise ValueError(f"CreepOptions.c33 = {self.c33!r}: must be 'kalker' or a number >= 0")
         if not self.mu > 0:
             raise ValueError(f"CreepOptions.mu = {self.mu!r}: must be > 0")
 
@@ -134,10 +135,11 @@ class WheelRailElement:
         m = self.creep.material
         arm_y = t.y_contact - t.y
         arm_z = t.z_contact - (t.r0 + t.z)
-        A, B = relative_curvatures(t.r, t.curv_wheel, t.curv_rail)
+        # Hertz curvatures: the wheel's rolling-direction curvature is cos δ_w / r (Meusnier), δ_w the
+        # contact angle in the wheel's own frame (t.delta includes the roll: δ = δ_w + σ φ)
+        A, B = relative_curvatures(t.r, t.curv_wheel, t.curv_rail, t.delta - SIDE[:, None] * t.roll[None])
         hertz = hertz_constants(A, B, m)
-        f11, f22, f23, f33 = creep_coefficients(hertz.a1, hertz.b1, m.G, m.nu,
-                                                spin_spin=self.creep.c33 if self.creep.c33 > 0 else "zero")
+        f11, f22, f23, f33 = creep_coefficients(hertz.a1, hertz.b1, m.G, m.nu, spin_spin=self.creep.c33)
         return np.vstack([t.r, t.delta, arm_y, arm_z, hertz.c_h, f11, f22, f23, f33, t.roll[None], t.z[None]])
 
     def column(self, name: str, side: int | None = None) -> int:

@@ -1,9 +1,11 @@
 """Hertz normal contact of wheel and rail: relative curvatures, contact ellipse, approach, stiffness.
 
 The undeformed gap near the contact point is h = A x^2 + B y^2 (x rolling direction, y lateral in
-the contact plane). For a normal load N the contact ellipse has semi-axes a (along x) and b (along
-y) proportional to N^(1/3) and the approach is delta proportional to N^(2/3), so one precomputed
-`HertzConstants` per contact-geometry point serves every load:
+the contact plane; A holds the wheel's normal curvature cos(delta)/r in the rolling direction by
+Meusnier's theorem, see `relative_curvatures`). For a normal load N the contact ellipse has
+semi-axes a (along x) and b (along y) proportional to N^(1/3) and the approach is delta
+proportional to N^(2/3), so one precomputed `HertzConstants` per contact-geometry point serves
+every load:
 
     a = a1 N^(1/3),  b = b1 N^(1/3),  N = c_h delta^(3/2).
 
@@ -45,27 +47,43 @@ def _offending(mask: np.ndarray, *arrays: np.ndarray, limit: int = 5) -> str:
     return "; ".join(parts)
 
 
-def relative_curvatures(r_rolling, curv_wheel, curv_rail):
+def relative_curvatures(r_rolling, curv_wheel, curv_rail, contact_angle):
     """Relative principal curvatures (A, B) [1/m] of the wheel–rail gap h = A x^2 + B y^2.
 
-    r_rolling  : wheel rolling radius [m], > 0 (longitudinal wheel curvature 1/r; the rail is straight)
-    curv_wheel : transverse curvature of the wheel profile at the contact [1/m]
-    curv_rail  : transverse curvature of the rail profile at the contact [1/m]
+    r_rolling     : wheel rolling radius [m], > 0: the distance of the contact point from the axle
+    curv_wheel    : transverse curvature of the wheel profile at the contact [1/m]
+    curv_rail     : transverse curvature of the rail profile at the contact [1/m]
+    contact_angle : angle delta [rad] between the wheel's surface normal at the contact and the
+                    wheel's radial direction (the contact angle in the wheel's own frame), |delta| < pi/2
 
     Curvatures are positive when the surface is convex (centre of curvature inside the body), so a
-    concave wheel throat has curv_wheel < 0. A = 1/(2 r), B = (curv_wheel + curv_rail)/2.
+    concave wheel throat has curv_wheel < 0. The rail is straight. The wheel is a surface of
+    revolution, whose principal directions at a point are the meridian (the profile, curvature
+    curv_wheel) and the parallel circle of radius r. The circle's curvature 1/r points at the axle,
+    at angle delta to the surface normal, so by Meusnier's theorem the normal curvature in the
+    rolling direction is cos(delta)/r (not 1/r: on the flange, delta ~ 1.2 rad, it is ~ 1/3 of it):
+
+        A = cos(delta) / (2 r),   B = (curv_wheel + curv_rail) / 2.
+
     Raises ValueError where A <= 0 or B <= 0: a conformal (or separating) contact lies outside Hertz.
     """
     r = np.asarray(r_rolling, dtype=float)
     kw = np.asarray(curv_wheel, dtype=float)
     kr = np.asarray(curv_rail, dtype=float)
+    d = np.asarray(contact_angle, dtype=float)
     bad_r = ~(np.isfinite(r) & (r > 0.0))
     if np.any(bad_r):
         raise ValueError(
-            "r_rolling must be finite and > 0 m (A = 1/(2 r) > 0); "
+            "r_rolling must be finite and > 0 m (A = cos(delta)/(2 r) > 0); "
             f"got (index: r_rolling) {_offending(bad_r, r)}"
         )
-    A = 0.5 / r
+    bad_d = ~(np.isfinite(d) & (np.abs(d) < 0.5 * np.pi))
+    if np.any(bad_d):
+        raise ValueError(
+            "contact_angle must be finite with |delta| < pi/2 rad (A = cos(delta)/(2 r) > 0); "
+            f"got (index: contact_angle) {_offending(bad_d, d)}"
+        )
+    A = 0.5 * np.cos(d) / r
     B = 0.5 * (kw + kr)
     bad_B = ~(np.isfinite(B) & (B > 0.0))
     if np.any(bad_B):
