@@ -210,11 +210,12 @@ def bogie_rig_reference(p: dict, speed: float, terms: dict | None = None) -> Ref
     P_sec = m_car * G / 2            # each secondary spring carries half the car body
     P_pri = (m_car + m_f) * G / 4    # each primary spring a quarter of car body + frame
     gamma = math.atan(lam)
-    A_rel, B_rel = 1.0 / (2.0 * r0), 0.5 * (0.0 + 1.0 / 0.3)
+    A_rel, B_rel = math.cos(gamma) / (2.0 * r0), 0.5 * (0.0 + 1.0 / 0.3)   # Meusnier: cos δ / r
     E, nu = 2.1e11, 0.28  # steel, as ContactSpec's defaults (the models expose no E, nu parameters)
     C_H = hertz_stiffness(A_rel, B_rel, E, nu)
     dr = 1e-4
-    dC_dr = (hertz_stiffness(1 / (2 * (r0 + dr)), B_rel, E, nu) - hertz_stiffness(1 / (2 * (r0 - dr)), B_rel, E, nu)) / (2 * dr)
+    dC_dr = (hertz_stiffness(math.cos(gamma) / (2 * (r0 + dr)), B_rel, E, nu)
+             - hertz_stiffness(math.cos(gamma) / (2 * (r0 - dr)), B_rel, E, nu)) / (2 * dr)
 
     def frame_z(z_w):  # frame balance: 4 kp (z_f − z_w) + 2 ks z_f = 0 (the preloads carry the weights)
         return 4 * kp * z_w / (4 * kp + 2 * ks)
