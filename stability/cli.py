@@ -98,6 +98,10 @@ def main(argv: list[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 2
     prefix = f"railhunt {args.command}: "
     try:
+        if args.out is not None:
+            from stability.commands.options import check_output_dir
+
+            check_output_dir(args.out)
         result = args.run(args)
     except KeyboardInterrupt:
         if args.debug:

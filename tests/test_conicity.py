@@ -214,7 +214,7 @@ def test_cli_text_table_and_csv(run_cli, tmp_path):
     "argv, message",
     [
         (("--dr", DATA / "dr_ce_E1.dat", "--y-max", 6.8), "--dr needs --y-min and --y-max"),
-        ((*E1_ARGS, "--amplitudes", -1), "amplitudes must be > 0"),
+        ((*E1_ARGS, "--amplitudes", -1), "argument --amplitudes: -1 mm: must be in (0, 50] mm"),
         ((*E1_ARGS, "--wheel", "w.prw"), "--dr excludes --wheel/--rail"),
         (("--dr", DATA / "dr_ce_E1.dat", "--y-min", 6.8, "--y-max", -6.8), "--y-max must be > --y-min"),
     ],

@@ -358,7 +358,7 @@ def test_command_text_and_errors(tmp_path, capsys):
     assert "r0 = 459.906 mm" in text and "flange onset: left none in table" in text
     assert "rotated by 0.000000 rad" in text
     assert main(["contact", "--out", str(out), "--gauge", "-5"]) == 2
-    assert "gauge = -0.005: must be in [0.5, 2.0]" in capsys.readouterr().err
+    assert "argument --gauge: -5 mm: must be in [600, 2000] mm" in capsys.readouterr().err
 
 
 def P_RAIL_FILE():

@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-import math
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from . import checks
 from .spec import ContactSpec, VehicleSpec
 
 
@@ -26,13 +27,16 @@ from .spec import ContactSpec, VehicleSpec
 class Parameter:
     """A model parameter: default ``value`` (SI), ``unit``, ``source`` (where the number comes from;
     'typical' when it is an assumed typical value) and a one-line ``doc``. ``choices`` restricts
-    string values."""
+    string values; ``range`` the numbers, as interval text with an optional reason,
+    ``"(0, 1e10]; 0 makes the model singular"`` (vehicle.checks: every value is checked against it
+    before anything is built)."""
 
     value: Any
     unit: str = ""
     source: str = ""
     doc: str = ""
     choices: tuple[str, ...] | None = None
+    range: str | None = None
 
 
 COMMON: dict[str, Parameter] = {
@@ -80,69 +84,115 @@ class Model:
     module: ModuleType
 
 
+class ModelScriptError(ValueError):
+    """A model script that cannot be used: one line naming the file, the line and the problem."""
+
+
+def _script_line(exc: BaseException, filename: str) -> int | None:
+    """The line of ``filename`` nearest to where ``exc`` was raised (None if the file is not on the stack)."""
+    if isinstance(exc, SyntaxError) and exc.filename == filename:
+        return exc.lineno
+    lines = [f.lineno for f in traceback.extract_tb(exc.__traceback__) if f.filename == filename]
+    return lines[-1] if lines else None
+
+
+def _script_error(where: str, filename: str, exc: BaseException, doing: str = "") -> ModelScriptError:
+    line = _script_line(exc, filename)
+    message = exc.msg if isinstance(exc, SyntaxError) else str(exc)
+    return ModelScriptError(f"model script {where}{'' if line is None else f', line {line}'}{doing}: "
+                            f"{type(exc).__name__}: {message}")
+
+
 def _module(name_or_path: str) -> ModuleType:
+    if not isinstance(name_or_path, (str, Path)):
+        raise ValueError(f"model = {name_or_path!r}: expected a model name or the path of a .py file")
     path = Path(name_or_path)
+    known = sorted(p.stem for p in Path(__file__).resolve().parent.parent.joinpath("models").glob("*.py")
+                   if not p.stem.startswith("_"))
     if path.suffix == ".py":
+        if not path.exists():
+            raise FileNotFoundError(f"model script {path} does not exist")
         if not path.is_file():
-            raise FileNotFoundError(f"model file {path} does not exist")
+            raise ValueError(f"model script {path}: not a file")
         spec = importlib.util.spec_from_file_location(path.stem, path)
         module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        try:
+            spec.loader.exec_module(module)
+        except OSError as exc:
+            raise ModelScriptError(f"model script {path}: cannot be read ({exc.strerror or exc})") from None
+        except Exception as exc:  # noqa: BLE001 - a broken script is a one-line error, never a traceback
+            raise _script_error(str(path), spec.origin, exc) from exc
         return module
+    if not str(name_or_path).isidentifier():
+        raise ValueError(f"unknown model {str(name_or_path)!r}: give a .py file or one of {known}")
     try:
         return importlib.import_module(f"models.{name_or_path}")
-    except ModuleNotFoundError:
-        known = sorted(p.stem for p in Path(__file__).resolve().parent.parent.joinpath("models").glob("*.py")
-                       if not p.stem.startswith("_"))
+    except ModuleNotFoundError as exc:
+        if exc.name != f"models.{name_or_path}":
+            raise
         raise ValueError(f"unknown model {name_or_path!r}: give a .py file or one of {known}") from None
 
 
 def parameters_of(module: ModuleType) -> dict[str, Parameter]:
     """The model's parameters: COMMON, overridden and extended by the module's PARAMETERS."""
-    return {**COMMON, **module.PARAMETERS}
+    own = getattr(module, "PARAMETERS", None)
+    where = getattr(module, "__file__", module.__name__)
+    if own is None:
+        raise ModelScriptError(f"model script {where}: defines no PARAMETERS (a dict name → vehicle.model.Parameter)")
+    if not isinstance(own, dict):
+        raise ModelScriptError(f"model script {where}: PARAMETERS is a {type(own).__name__}, expected a dict "
+                               "name → vehicle.model.Parameter")
+    for name, p in own.items():
+        if not isinstance(name, str) or not isinstance(p, Parameter):
+            raise ModelScriptError(f"model script {where}: PARAMETERS[{name!r}] is a {type(p).__name__}, expected "
+                                   "a vehicle.model.Parameter")
+    return {**COMMON, **own}
 
 
 def _coerce(name: str, value: Any, param: Parameter) -> Any:
-    default = param.value
-    if isinstance(value, str) and not isinstance(default, str):
-        text = value.strip()
-        try:
-            if isinstance(default, bool):
-                if text.lower() not in ("true", "false", "1", "0", "yes", "no", "on", "off"):
-                    raise ValueError
-                value = text.lower() in ("true", "1", "yes", "on")
-            elif isinstance(default, int):
-                value = int(text)
-            else:
-                value = float(text)
-        except ValueError:
-            raise ValueError(f"parameter {name} = {value!r}: expected {type(default).__name__} "
-                             f"(default {default!r} {param.unit})") from None
-    if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = float(value)
-        if not math.isfinite(value):
-            raise ValueError(f"parameter {name} = {value!r}: must be finite")
-    if param.choices is not None and value not in param.choices:
-        raise ValueError(f"parameter {name} = {value!r}: must be one of {list(param.choices)}")
-    return value
+    return checks.coerce(name, value, param)
 
 
 def resolve_parameters(module: ModuleType, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """Default values of the model's parameters with ``overrides`` applied (strings are parsed by the
-    default's type); unknown names are a ValueError listing the valid ones."""
+    default's type), each checked (vehicle.checks: type, finite, range; then the checks between the
+    contact parameters); unknown names are a ValueError listing the valid ones."""
     params = parameters_of(module)
     overrides = overrides or {}
+    if not isinstance(overrides, dict):
+        raise ValueError(f"overrides: expected a dict name → value, got {type(overrides).__name__}")
     unknown = sorted(set(overrides) - set(params))
     if unknown:
         raise ValueError(f"unknown parameter(s) {unknown}; valid: {sorted(params)}")
-    return {name: _coerce(name, overrides.get(name, p.value), p) for name, p in params.items()}
+    values = {name: _coerce(name, overrides.get(name, p.value), p) for name, p in params.items()}
+    checks.check_common(values)
+    return values
 
 
 def load_model(name_or_path: str, overrides: dict[str, Any] | None = None) -> Model:
-    """Load a model script by name (``models/<name>.py``) or file path and build its spec."""
+    """Load a model script by name (``models/<name>.py``) or file path and build its spec.
+
+    A script that cannot be used — a syntax error, no PARAMETERS or build, an exception while it is
+    imported or inside build, a build that returns no VehicleSpec — is a :class:`ModelScriptError`
+    naming the file and the line; a ValueError of railhunt's own checks raised inside build (a spec
+    field out of range, an unknown template; any of the shipped models/) comes through as it is."""
     module = _module(name_or_path)
     values = resolve_parameters(module, overrides)
-    return Model(Path(name_or_path).stem, module.build(values), values, module)
+    where = getattr(module, "__file__", None) or str(name_or_path)
+    build = getattr(module, "build", None)
+    if not callable(build):
+        raise ModelScriptError(f"model script {where}: defines no build(p) function returning a VehicleSpec")
+    try:
+        spec = build(dict(values))
+    except Exception as exc:  # noqa: BLE001 - one line naming the script's line, never a traceback
+        innermost = traceback.extract_tb(exc.__traceback__)[-1].filename if exc.__traceback__ else where
+        if isinstance(exc, ValueError) and (innermost != where or module.__name__.startswith("models.")):
+            raise                       # railhunt's own check (a spec field, a template name): its message says it
+        raise _script_error(where, where, exc, " (in build)") from exc
+    if not isinstance(spec, VehicleSpec):
+        raise ModelScriptError(f"model script {where}: build(p) returned {type(spec).__name__}, expected a "
+                               "vehicle.spec.VehicleSpec")
+    return Model(Path(str(name_or_path)).stem, spec, values, module)
 
 
 def parse_overrides(items: list[str] | None) -> dict[str, str]:

@@ -2,7 +2,7 @@
 linearization — a quasi-linear bifurcation diagram (stability.amplitude)."""
 from __future__ import annotations
 
-from stability.amplitude import DEFAULT_AMPLITUDES_MM, amplitude_curve
+from stability.amplitude import DEFAULT_AMPLITUDES_MM, amplitude_curve, check_amplitudes
 from stability.cli import CommandResult
 
 from .options import (CLI_NAMES, add_model_arguments, add_scan_arguments, add_study_arguments, case_base,
@@ -36,6 +36,10 @@ def run(args) -> CommandResult:
     if "contact_amplitude" in case:
         raise ValueError("--set contact_amplitude: the amplitudes of this command are given by --amplitudes")
     model = model_from(args)
+    try:
+        check_amplitudes(amplitudes, float(model.parameters["contact_y_max"]) * 1e3)
+    except ValueError as exc:
+        raise ValueError(f"--{exc}") from None           # "--amplitudes: ... mm is outside ..."
     track = track_from(args, model)
     wind = wind_from(args, track)
     csv_path = None

@@ -4,12 +4,12 @@ from __future__ import annotations
 import math
 
 from stability import plots
+from stability.cases import MAX_CANT, MAX_WIND_SPEED, MIN_RADIUS
 from stability.cli import CommandResult
 from stability.paper import is_censored, layout_comparison
-from vehicle.model import parse_overrides
 
-from .options import (CLI_NAMES, add_model_arguments, add_scan_arguments, add_study_arguments, failure_lines,
-                      output_dir)
+from .options import (CANT, CLI_NAMES, WIND_SPEED_MS, add_model_arguments, add_scan_arguments, add_study_arguments,
+                      failure_lines, output_dir, overrides_from, radius)
 from .sweep import describe
 
 NAME = "compare"
@@ -20,18 +20,24 @@ def add_arguments(parser) -> None:
     add_model_arguments(parser, track=False)
     parser.add_argument("--layouts", default="paper,no_yaw_dampers,rigid_yaw_dampers",
                         help="comma-separated bogie templates (default: paper,no_yaw_dampers,rigid_yaw_dampers)")
-    parser.add_argument("--radius", type=float, default=6000.0, metavar="M", help="curve radius, m (default 6000)")
-    parser.add_argument("--cant", type=float, default=0.06, metavar="M", help="cant, m (default 0.06)")
+    parser.add_argument("--radius", type=radius, default=6000.0, metavar="M",
+                        help=f"curve radius, m, ≥ {MIN_RADIUS:g} or inf (default 6000)")
+    parser.add_argument("--cant", type=CANT, default=0.06, metavar="M", help=f"cant, m, 0 … {MAX_CANT:g} (default 0.06)")
     parser.add_argument("--wind", nargs="+", default=["none", "outer", "inner"],
                         choices=("none", "outer", "inner", "left", "right"))
-    parser.add_argument("--wind-speed", type=float, default=10.7, metavar="MS")
+    parser.add_argument("--wind-speed", type=WIND_SPEED_MS, default=10.7, metavar="MS",
+                        help=f"wind speed, m/s, 0 … {MAX_WIND_SPEED:g} (default 10.7; the directions are --wind)")
     add_scan_arguments(parser)
     add_study_arguments(parser)
 
 
 def run(args) -> CommandResult:
-    layouts = [name.strip() for name in args.layouts.split(",") if name.strip()]
-    base = {**parse_overrides(args.overrides), "wind_speed": args.wind_speed,
+    layouts = [name.strip() for name in args.layouts.split(",")]
+    if not all(layouts):
+        raise ValueError(f"--layouts {args.layouts!r}: expected comma-separated template names, e.g. paper,no_yaw_dampers")
+    if len(set(layouts)) != len(layouts) or len(set(args.wind)) != len(args.wind):
+        raise ValueError(f"--layouts {args.layouts!r} / --wind {' '.join(args.wind)}: a value is given twice")
+    base = {**overrides_from(args), "wind_speed": args.wind_speed,
             "v_min_kmh": args.v_min, "v_max_kmh": args.v_max, "step_kmh": args.step}
     out = output_dir(args, "compare")
     csv_path = out / "layouts.csv"

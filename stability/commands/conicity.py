@@ -15,7 +15,7 @@ import numpy as np
 from stability.cli import CommandResult
 from wheelrail.conicity import equivalent_conicity, kinematic_wavelength
 
-from .options import add_profile_arguments, profile_pair_name, profile_pair_table
+from .options import add_profile_arguments, number, profile_pair_name, profile_pair_table
 
 NAME = "conicity"
 HELP = "equivalent conicity tanγe (EN 15302, integration of Δr) against wheelset lateral amplitude"
@@ -29,19 +29,21 @@ NAN_RULE = "null where the oscillation's turning points would leave the Δr data
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     table = parser.add_argument_group("Δr table")
     table.add_argument("--dr", type=Path, metavar="FILE", help="Δr = r_left − r_right in mm, whitespace-separated")
-    table.add_argument("--y-min", type=float, metavar="MM", help="lateral shift of the first Δr value, mm")
-    table.add_argument("--y-max", type=float, metavar="MM", help="lateral shift of the last Δr value, mm")
+    table.add_argument("--y-min", type=number("mm", -50.0, 50.0), metavar="MM",
+                       help="lateral shift of the first Δr value, mm, −50 … 50")
+    table.add_argument("--y-max", type=number("mm", -50.0, 50.0), metavar="MM",
+                       help="lateral shift of the last Δr value, mm, −50 … 50")
     add_profile_arguments(parser.add_argument_group("profile pair (default when --dr is not given)"))
     parser.add_argument(
-        "--amplitudes", type=float, nargs="+", default=list(DEFAULT_AMPLITUDES_MM), metavar="MM",
-        help="wheelset lateral amplitudes ŷ, mm (default 1.0 … 6.0 in 0.5 steps)",
+        "--amplitudes", type=number("mm", 0.0, 50.0, lo_open=True), nargs="+", default=list(DEFAULT_AMPLITUDES_MM),
+        metavar="MM", help="wheelset lateral amplitudes ŷ, mm, 0 < ŷ ≤ 50 (default 1.0 … 6.0 in 0.5 steps)",
     )
     parser.add_argument(
-        "--r0", type=float, default=None, metavar="MM",
+        "--r0", type=number("mm", 200.0, 800.0), default=None, metavar="MM",
         help=f"nominal rolling radius, mm (default {DEFAULT_R0_MM:g} for --dr, the contact table's for profiles)",
     )
     parser.add_argument(
-        "--contact-distance", type=float, default=None, metavar="MM",
+        "--contact-distance", type=number("mm", 1000.0, 2500.0), default=None, metavar="MM",
         help=f"distance 2e between the contact points, mm (default {DEFAULT_CONTACT_DISTANCE_MM:g} for --dr, "
         "the centred wheelset's for profiles)",
     )
@@ -55,10 +57,20 @@ def _read_dr_table(args) -> tuple[np.ndarray, np.ndarray, float, float, str]:
         raise ValueError("--dr needs --y-min and --y-max (mm), the lateral shifts of its first and last values")
     if not args.y_max > args.y_min:
         raise ValueError(f"--y-max must be > --y-min, got {args.y_min} … {args.y_max} mm")
+    if not args.dr.is_file():
+        raise ValueError(f"--dr {args.dr}: {'not a file' if args.dr.exists() else 'no such file'}")
     try:
         dr_mm = np.array(args.dr.read_text().split(), dtype=float)
     except ValueError as exc:
         raise ValueError(f"--dr {args.dr}: not a list of numbers ({exc})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"--dr {args.dr}: not a text file of numbers") from None
+    if dr_mm.size < 3:
+        raise ValueError(f"--dr {args.dr}: {dr_mm.size} values; at least 3 needed")
+    if not np.all(np.isfinite(dr_mm)) or np.max(np.abs(dr_mm)) > 100.0:
+        bad = int(np.argmax(~np.isfinite(dr_mm) | (np.abs(np.nan_to_num(dr_mm, nan=1e9)) > 100.0)))
+        raise ValueError(f"--dr {args.dr}: value {bad + 1} = {dr_mm[bad]!r} mm; every Δr must be a finite number of "
+                         "mm in [-100, 100]")
     y_mm = np.linspace(args.y_min, args.y_max, dr_mm.size)
     r0_mm = DEFAULT_R0_MM if args.r0 is None else args.r0
     distance_mm = DEFAULT_CONTACT_DISTANCE_MM if args.contact_distance is None else args.contact_distance

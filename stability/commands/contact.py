@@ -18,7 +18,9 @@ from pathlib import Path
 
 from stability.cli import CommandResult
 
-from .options import add_profile_arguments, profile_pair_table
+from vehicle.checks import MAX_TABLE_POINTS
+
+from .options import add_profile_arguments, check_profile_options, number, profile_pair_table
 
 NAME = "contact"
 HELP = ("rigid wheel–rail contact geometry table (Δr, contact angles, roll) of a profile pair; "
@@ -29,13 +31,27 @@ DEFAULT_OUT = Path("railhunt-out") / "contact"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_profile_arguments(parser)
-    parser.add_argument("--r0", type=float, default=None, metavar="M",
-                        help="rolling radius of the centred wheelset, m (default: 0.46 m at the taping line)")
-    parser.add_argument("--y-max", type=float, default=12.0, metavar="MM", help="table range ±y-max, mm (default 12)")
-    parser.add_argument("--step", type=float, default=0.1, metavar="MM", help="table step, mm (default 0.1)")
+    parser.add_argument("--r0", type=number("m", 0.2, 0.8), default=None, metavar="M",
+                        help="rolling radius of the centred wheelset, m, 0.2 … 0.8 (default: 0.46 m at the taping line)")
+    parser.add_argument("--y-max", type=number("mm", 0.0, 50.0, lo_open=True), default=12.0, metavar="MM",
+                        help="table range ±y-max, mm, at most 50 (default 12)")
+    parser.add_argument("--step", type=number("mm", 0.0, 1.0, lo_open=True), default=0.1, metavar="MM",
+                        help="table step, mm, at most 1, dividing --y-max (default 0.1)")
+
+
+def check_grid(args) -> None:
+    """--y-max a multiple (≥ 2) of --step, the table at most MAX_TABLE_POINTS points."""
+    n = round(args.y_max / args.step)
+    if n < 2 or abs(n * args.step - args.y_max) > 1e-9 * max(1.0, n):
+        raise ValueError(f"--y-max {args.y_max:g} mm: must be a multiple (at least 2) of --step {args.step:g} mm")
+    if 2 * n + 1 > MAX_TABLE_POINTS:
+        raise ValueError(f"--step {args.step:g} mm: the table ±{args.y_max:g} mm would have {2 * n + 1} points, more "
+                         f"than {MAX_TABLE_POINTS}; use --step ≥ {2 * args.y_max / (MAX_TABLE_POINTS - 1):.3g} mm")
 
 
 def run(args) -> CommandResult:
+    check_grid(args)
+    check_profile_options(args)
     start = time.perf_counter()
     table = profile_pair_table(args, r0=args.r0, y_max=args.y_max * 1e-3, step=args.step * 1e-3)
     elapsed = time.perf_counter() - start

@@ -6,7 +6,7 @@ from stability.cli import CommandResult
 from stability.equilibrium import KMH
 
 from .equilibrium import equilibrium_data
-from .options import add_model_arguments, add_scan_arguments, case_base, write_json
+from .options import CLI_NAMES, add_model_arguments, add_scan_arguments, case_base, write_json
 
 NAME = "critical-speed"
 HELP = "linear critical speed (hunting) of a vehicle on a curved, canted track with crosswind"
@@ -18,7 +18,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> CommandResult:
-    case = run_case(case_base(args))
+    case = run_case(case_base(args), CLI_NAMES)
     model, track, wind, result = case.model, case.track, case.wind, case.result
     p = result.point
     data = {**result.summary(),

@@ -7,9 +7,8 @@ from stability import plots
 from stability.cli import CommandResult
 from stability.doe import PAPER_TABLE5_RESULTS
 from stability.paper import orthogonal_experiment
-from vehicle.model import parse_overrides
 
-from .options import add_model_arguments, add_study_arguments, output_dir
+from .options import add_model_arguments, add_study_arguments, output_dir, overrides_from
 
 NAME = "doe"
 HELP = "the paper's L25 orthogonal experiment (wind, radius, cant, kx, dampers) with range analysis"
@@ -23,7 +22,7 @@ def add_arguments(parser) -> None:
 def run(args) -> CommandResult:
     out = output_dir(args, "doe")
     runs = out / "doe_runs.csv"
-    doe = orthogonal_experiment(args.model, parse_overrides(args.overrides), csv_path=runs, jobs=args.jobs,
+    doe = orthogonal_experiment(args.model, overrides_from(args), csv_path=runs, jobs=args.jobs,
                                 progress=not args.no_progress)
     a = doe.analysis
     per_level = doe.censored_per_level()

@@ -2,11 +2,13 @@
 from __future__ import annotations
 
 from aero.wind import lateral_air_velocity
+from stability.cases import SPEED_RANGE_KMH
 from stability.cli import CommandResult
 from stability.equilibrium import KMH, solve_equilibrium
 from vehicle.builder import build
 
-from .options import add_model_arguments, model_from, operating_description, track_from, wind_from, write_json
+from .options import (SPEED_KMH, add_model_arguments, check_wind_at, model_from, operating_description, track_from,
+                      wind_from, write_json)
 
 NAME = "equilibrium"
 HELP = "equilibrium of a vehicle on a curved, canted track with crosswind at one speed"
@@ -14,7 +16,8 @@ HELP = "equilibrium of a vehicle on a curved, canted track with crosswind at one
 
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
-    parser.add_argument("--speed", type=float, required=True, metavar="KMH", help="vehicle speed in km/h")
+    parser.add_argument("--speed", type=SPEED_KMH, required=True, metavar="KMH",
+                        help=f"vehicle speed in km/h, {SPEED_RANGE_KMH[0]:g} … {SPEED_RANGE_KMH[1]:g}")
 
 
 def equilibrium_data(model, track, wind, eq) -> dict:
@@ -32,11 +35,10 @@ def equilibrium_data(model, track, wind, eq) -> dict:
 
 
 def run(args) -> CommandResult:
-    if not args.speed > 0:
-        raise ValueError(f"--speed = {args.speed!r} km/h: must be > 0")
     model = model_from(args)
     track = track_from(args, model)
     wind = wind_from(args, track)
+    check_wind_at(args, model, track, wind, args.speed, "--speed")
     built = build(model.spec, track)
     eq = solve_equilibrium(built, args.speed / KMH, lateral_air_velocity(wind, track.curvature))
     data = {**equilibrium_data(model, track, wind, eq), "deflections": eq.deflections, "parameters": model.parameters}

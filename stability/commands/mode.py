@@ -11,7 +11,7 @@ from stability.cli import CommandResult
 from stability.equilibrium import KMH
 from stability.modes import paper_mode, relative_change
 
-from .options import add_model_arguments, add_scan_arguments, case_base, output_dir
+from .options import CLI_NAMES, add_model_arguments, add_scan_arguments, case_base, output_dir
 
 NAME = "mode"
 HELP = "instability mode at the critical speed (moduli, arguments, time history), optionally against no wind"
@@ -24,7 +24,7 @@ def add_arguments(parser) -> None:
 
 
 def _mode(case):
-    run = run_case(case)
+    run = run_case(case, CLI_NAMES)
     if run.result.status != "critical":
         raise ValueError(f"no critical speed between {case['v_min_kmh']:g} and {case['v_max_kmh']:g} km/h "
                          f"({run.result.status}): no instability mode to show")

@@ -3,10 +3,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 
 from aero.wind import Wind, lateral_air_velocity
-from stability.cases import track_of, wind_of
+from stability.cases import (CASE_KEYS, MAX_CANT, MAX_WIND_SPEED, MIN_RADIUS, SPEED_RANGE_KMH, check_aero_coverage,
+                             resolve_case, track_of, wind_of)
 from vehicle.model import Model, load_model, parse_overrides
 from vehicle.spec import Track
 from wheelrail.contact import ContactTable, contact_table
@@ -17,6 +19,61 @@ KMH = 3.6
 CLI_NAMES = {"model": "MODEL", "radius": "--radius", "cant": "--cant", "direction": "--direction", "wind": "--wind",
              "wind_speed": "--wind-speed", "v_min_kmh": "--v-min", "v_max_kmh": "--v-max", "step_kmh": "--step"}
 INCLINATIONS = {"1:40": 1.0 / 40.0, "1:20": 1.0 / 20.0, "none": 0.0}
+MAX_JOBS = 256
+
+
+def number(unit: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False, hi_open: bool = False):
+    """An argparse type: a finite number in [lo, hi] (a bound excluded when open); argparse names the
+    option in its message ("argument --v-max: 1e+09 km/h: must be in [1, 800] km/h")."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number ({unit})") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number ({unit})")
+        if not ((lo < value if lo_open else lo <= value) and (value < hi if hi_open else value <= hi)):
+            low = f"{'(' if lo_open else '['}{lo:g}" if math.isfinite(lo) else "(-inf"
+            high = f"{hi:g}{')' if hi_open else ']'}" if math.isfinite(hi) else "inf)"
+            raise argparse.ArgumentTypeError(f"{value:g} {unit}: must be in {low}, {high} {unit}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def integer(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value}: must be an integer in [{lo}, {hi}]")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def radius(text: str) -> float:
+    """An argparse type: a curve radius in m, ≥ MIN_RADIUS, or 'inf' (straight track)."""
+    if text.strip().lower() in ("inf", "infinity"):
+        return math.inf
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of metres (or 'inf' for straight track)") from None
+    if not (math.isfinite(value) and value >= MIN_RADIUS):
+        raise argparse.ArgumentTypeError(f"{text} m: must be ≥ {MIN_RADIUS:g} m (below it the model is not valid), "
+                                         "or inf for straight track")
+    return value
+
+
+CANT = number("m", 0.0, MAX_CANT)
+WIND_SPEED_MS = number("m/s", 0.0, MAX_WIND_SPEED)
+SPEED_KMH = number("km/h", *SPEED_RANGE_KMH)
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, *, track: bool = True) -> None:
@@ -26,34 +83,55 @@ def add_model_arguments(parser: argparse.ArgumentParser, *, track: bool = True) 
                         help="override a model parameter (SI units; repeatable)")
     if not track:
         return
-    parser.add_argument("--radius", type=float, default=math.inf, metavar="M",
-                        help="curve radius in m ('inf' for straight track; default inf)")
-    parser.add_argument("--cant", type=float, default=0.0, metavar="M", help="cant (superelevation) in m (default 0)")
+    parser.add_argument("--radius", type=radius, default=math.inf, metavar="M",
+                        help=f"curve radius in m, ≥ {MIN_RADIUS:g} ('inf' for straight track; default inf)")
+    parser.add_argument("--cant", type=CANT, default=0.0, metavar="M",
+                        help=f"cant (superelevation) in m, 0 … {MAX_CANT:g} (default 0)")
     parser.add_argument("--direction", choices=("left", "right"), default="left", help="curve direction (default left)")
     parser.add_argument("--wind", choices=("none", "outer", "inner", "left", "right"), default="none",
                         help="crosswind direction (default none)")
-    parser.add_argument("--wind-speed", type=float, default=10.7, metavar="MS",
-                        help="crosswind speed in m/s when --wind is not none (default 10.7)")
+    parser.add_argument("--wind-speed", type=WIND_SPEED_MS, default=10.7, metavar="MS",
+                        help=f"crosswind speed in m/s, 0 … {MAX_WIND_SPEED:g}, when --wind is not none (default 10.7; "
+                             "a speed: the direction is --wind)")
+
+
+def overrides_from(args, option: str = "--set", items=None) -> dict[str, str]:
+    """The --set items as a dict; a name given twice, or one that an option of its own sets, is refused."""
+    items = args.overrides if items is None else items
+    out = parse_overrides(items)
+    names = [i.partition("=")[0].strip() for i in items]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"{option} {twice[0]}: given twice")
+    clash = [n for n in out if n in CASE_KEYS]
+    if clash:
+        own = CLI_NAMES.get(clash[0], clash[0])
+        raise ValueError(f"{option} {clash[0]}: not a model parameter; use {own}")
+    return out
 
 
 def model_from(args) -> Model:
-    return load_model(args.model, parse_overrides(args.overrides))
+    return load_model(args.model, overrides_from(args))
 
 
 def _operating_case(args) -> dict:
     """The track and wind options as case keys of stability.cases (one reading of them for all)."""
-    if args.wind != "none" and not args.wind_speed >= 0:
-        raise ValueError(f"--wind-speed = {args.wind_speed!r} m/s: must be >= 0")
     return {"radius": "inf" if math.isinf(args.radius) else args.radius, "cant": args.cant,
             "direction": args.direction, "wind": args.wind, "wind_speed": args.wind_speed}
 
 
 def track_from(args, model: Model) -> Track:
-    return track_of(_operating_case(args), model)
+    return track_of(_operating_case(args), model, CLI_NAMES)
 
 
 def wind_from(args, track: Track) -> Wind:
-    return wind_of(_operating_case(args), track)
+    return wind_of(_operating_case(args), track, CLI_NAMES)
+
+
+def check_wind_at(args, model: Model, track: Track, wind: Wind, speed_kmh: float, option: str) -> None:
+    """The model's aero table must cover the wind at ``speed_kmh`` (the lowest speed computed, set by ``option``)."""
+    check_aero_coverage(model, lateral_air_velocity(wind, track.curvature), speed_kmh,
+                        {**CLI_NAMES, "v_min_kmh": option})
 
 
 def operating_description(track: Track, wind: Wind) -> dict:
@@ -67,24 +145,48 @@ def operating_description(track: Track, wind: Wind) -> dict:
 
 
 def add_scan_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--v-min", type=float, default=100.0, metavar="KMH", help="lowest speed of the scan, km/h (default 100)")
-    parser.add_argument("--v-max", type=float, default=600.0, metavar="KMH", help="highest speed of the scan, km/h (default 600)")
-    parser.add_argument("--step", type=float, default=20.0, metavar="KMH",
+    lo, hi = SPEED_RANGE_KMH
+    parser.add_argument("--v-min", type=SPEED_KMH, default=100.0, metavar="KMH",
+                        help=f"lowest speed of the scan, km/h, {lo:g} … {hi:g} (default 100)")
+    parser.add_argument("--v-max", type=SPEED_KMH, default=600.0, metavar="KMH",
+                        help=f"highest speed of the scan, km/h, {lo:g} … {hi:g} (default 600)")
+    parser.add_argument("--step", type=number("km/h", 0.0, hi, lo_open=True), default=20.0, metavar="KMH",
                         help="scan step, km/h (default 20; each sign change is refined to 0.01 km/h)")
 
 
-def scan_from(args) -> tuple[float, float, float]:
-    """(v_min, v_max, step) in m/s from the km/h flags, validated."""
-    if not 0 < args.v_min < args.v_max:
-        raise ValueError(f"--v-min {args.v_min:g} / --v-max {args.v_max:g} km/h: need 0 < v-min < v-max")
-    if not args.step > 0:
-        raise ValueError(f"--step {args.step:g} km/h: must be > 0")
-    return args.v_min / KMH, args.v_max / KMH, args.step / KMH
-
-
 def add_study_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel worker processes (default 1)")
+    parser.add_argument("--jobs", type=integer(1, MAX_JOBS), default=1, metavar="N",
+                        help="parallel worker processes (default 1)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def check_output_dir(path: Path, option: str = "--out") -> None:
+    """ValueError unless ``path`` is a directory that can be written, or one that can be created
+    (checked before anything is computed, so that no result is lost at the end)."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise ValueError(f"{option} {path}: exists and is not a directory; give a directory")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise ValueError(f"{option} {path}: the directory is not writable (permission denied)")
+        return
+    parent = path.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"{option} {path}: cannot be created, {parent} is a file, not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {path}: cannot be created in {parent} (permission denied)")
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """ValueError unless the file ``path`` can be written (its directory as check_output_dir)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{option} {path}: is a directory, not a file")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"{option} {path}: the file is not writable (permission denied)")
+    check_output_dir(path.absolute().parent, f"{option} {path}: its directory")
 
 
 def output_dir(args, name: str) -> Path:
@@ -95,10 +197,12 @@ def output_dir(args, name: str) -> Path:
 
 
 def case_base(args) -> dict:
-    """The case (stability.cases) of the model, track, wind and scan options, validated."""
-    scan_from(args)
-    return {"model": args.model, **parse_overrides(args.overrides), **_operating_case(args),
+    """The case (stability.cases) of the model, track, wind and scan options, checked (every value,
+    against the model too: its cant limit, its aero table) before anything is computed."""
+    case = {"model": args.model, **overrides_from(args), **_operating_case(args),
             "v_min_kmh": args.v_min, "v_max_kmh": args.v_max, "step_kmh": args.step}
+    resolve_case(case, CLI_NAMES)
+    return case
 
 
 def add_profile_arguments(parser) -> None:
@@ -111,13 +215,22 @@ def add_profile_arguments(parser) -> None:
                         help="inclination of the rail in the track (default 1:40; none = upright)")
     parser.add_argument("--rail-inclined", choices=list(INCLINATIONS), default="none",
                         help="inclination already contained in the --rail file's data (default none)")
-    parser.add_argument("--gauge", type=float, default=1435.0, metavar="MM", help="track gauge, mm (default 1435)")
-    parser.add_argument("--back-to-back", type=float, default=1360.0, metavar="MM",
-                        help="wheel back-to-back distance, mm (default 1360)")
+    parser.add_argument("--gauge", type=number("mm", 600.0, 2000.0), default=1435.0, metavar="MM",
+                        help="track gauge, mm, 600 … 2000 (default 1435)")
+    parser.add_argument("--back-to-back", type=number("mm", 400.0, 2000.0), default=1360.0, metavar="MM",
+                        help="wheel back-to-back distance, mm, below the gauge by at most 200 (default 1360)")
+
+
+def check_profile_options(args) -> None:
+    """The checks between the profile options (before any table is computed)."""
+    if not 0 < args.gauge - args.back_to_back <= 200.0:
+        raise ValueError(f"--back-to-back {args.back_to_back:g} mm: must be below --gauge {args.gauge:g} mm by at most "
+                         f"200 mm (the flangeways), i.e. in [{args.gauge - 200:g}, {args.gauge:g}) mm")
 
 
 def profile_pair_table(args, **options) -> ContactTable:
     """The rigid contact table of the profile pair given by add_profile_arguments' options."""
+    check_profile_options(args)
     rail = None if args.rail is None else load(args.rail, "rail", INCLINATIONS[args.rail_inclined])
     return contact_table(args.wheel, rail, rail_inclination=INCLINATIONS[args.inclination],
                          gauge=args.gauge * 1e-3, back_to_back=args.back_to_back * 1e-3, **options)

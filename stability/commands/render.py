@@ -9,7 +9,7 @@ from stability.equilibrium import KMH, solve_equilibrium
 from vehicle.builder import build
 from vehicle.render import render
 
-from .options import add_model_arguments, model_from, track_from, wind_from
+from .options import SPEED_KMH, add_model_arguments, check_output_file, check_wind_at, model_from, track_from, wind_from
 
 NAME = "render"
 HELP = "off-screen image (raytracer, no display) of the vehicle at its equilibrium on the curve"
@@ -18,17 +18,22 @@ HELP = "off-screen image (raytracer, no display) of the vehicle at its equilibri
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
     parser.set_defaults(radius=6000.0, cant=0.06)
-    parser.add_argument("--speed", type=float, default=300.0, metavar="KMH", help="speed for the equilibrium (default 300)")
+    parser.add_argument("--speed", type=SPEED_KMH, default=300.0, metavar="KMH",
+                        help="speed for the equilibrium, km/h (default 300)")
     parser.add_argument("--image", type=Path, default=None, metavar="FILE.png",
                         help="output image (default: OUT/render.png, OUT = --out or railhunt-out)")
 
 
 def run(args) -> CommandResult:
+    path = args.image or (args.out or Path("railhunt-out")) / "render.png"
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"--image {path}: must be a .png file")
+    check_output_file(path, "--image" if args.image else "--out")
     model = model_from(args)
     track = track_from(args, model)
     wind = wind_from(args, track)
+    check_wind_at(args, model, track, wind, args.speed, "--speed")
     built = build(model.spec, track)
     solve_equilibrium(built, args.speed / KMH, lateral_air_velocity(wind, track.curvature))
-    path = args.image or (args.out or Path("railhunt-out")) / "render.png"
     render(built, path)
     return CommandResult({"image": str(path)}, f"wrote {path}", [path])

@@ -5,8 +5,10 @@ import os
 from pathlib import Path
 
 from stability.cli import CommandResult
-from stability.reproduce import reproduce
-from vehicle.model import parse_overrides
+from stability.reproduce import MODEL, reproduce
+from vehicle.model import load_model
+
+from .options import MAX_JOBS, check_output_dir, integer, overrides_from
 
 NAME = "reproduce"
 HELP = "run the paper's studies on the default model and write figures, tables and report.md"
@@ -14,7 +16,7 @@ HELP = "run the paper's studies on the default model and write figures, tables a
 
 def add_arguments(parser) -> None:
     parser.add_argument("--quick", action="store_true", help="coarse version (3 radii × 2 cants, coarser scans)")
-    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), metavar="N",
+    parser.add_argument("--jobs", type=integer(1, MAX_JOBS), default=min(2, os.cpu_count() or 1), metavar="N",
                         help="parallel worker processes (default: 2 or the number of cores)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter of the default model (repeatable)")
@@ -22,10 +24,11 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> CommandResult:
-    if args.jobs < 1:
-        raise ValueError(f"--jobs {args.jobs}: must be >= 1")
     out = args.out or Path("railhunt-out") / ("reproduce-quick" if args.quick else "reproduce")
-    o = reproduce(out, quick=args.quick, jobs=args.jobs, overrides=parse_overrides(args.overrides),
+    check_output_dir(out)
+    overrides = overrides_from(args)
+    load_model(MODEL, overrides)                     # every --set checked before the studies start
+    o = reproduce(out, quick=args.quick, jobs=args.jobs, overrides=overrides,
                   progress=not args.no_progress)
     report = out / "report.md"
     text = report.read_text().split("## 2.")[0].strip() + f"\n\nwrote {len(o.files)} files to {out}/ (see {report})"

@@ -9,7 +9,7 @@ from stability.cli import CommandResult
 from stability.critical import root_locus
 from stability.equilibrium import KMH
 
-from .options import add_model_arguments, add_scan_arguments, case_base, output_dir
+from .options import CLI_NAMES, add_model_arguments, add_scan_arguments, case_base, output_dir
 
 NAME = "root-locus"
 HELP = "root locus of the hunting eigenvalue and the largest real part against speed"
@@ -22,7 +22,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> CommandResult:
-    r = run_case(case_base(args)).result
+    r = run_case(case_base(args), CLI_NAMES).result
     speeds, values = root_locus(r.scan, r.point.eigenvalue, r.point.speed)
     out = output_dir(args, "root-locus")
     path = out / "root_locus.csv"

@@ -4,12 +4,12 @@ from __future__ import annotations
 import math
 
 from stability import plots
+from stability.cases import MAX_CANT, MAX_WIND_SPEED, MIN_RADIUS
 from stability.cli import CommandResult
 from stability.paper import grid_censored, grid_table, is_censored, sweep
-from vehicle.model import parse_overrides
 
-from .options import (CLI_NAMES, add_model_arguments, add_scan_arguments, add_study_arguments, failure_lines,
-                      output_dir)
+from .options import (CANT, CLI_NAMES, WIND_SPEED_MS, add_model_arguments, add_scan_arguments, add_study_arguments,
+                      failure_lines, output_dir, overrides_from, radius)
 
 NAME = "sweep"
 HELP = "critical speed over a grid: curve radius × cant × wind × model parameters (resumable CSV)"
@@ -17,12 +17,14 @@ HELP = "critical speed over a grid: curve radius × cant × wind × model parame
 
 def add_arguments(parser) -> None:
     add_model_arguments(parser, track=False)
-    parser.add_argument("--radius", type=float, nargs="+", default=[6000.0], metavar="M", help="curve radii, m ('inf': straight)")
-    parser.add_argument("--cant", type=float, nargs="+", default=[0.06], metavar="M", help="cants, m")
+    parser.add_argument("--radius", type=radius, nargs="+", default=[6000.0], metavar="M",
+                        help=f"curve radii, m, ≥ {MIN_RADIUS:g} ('inf': straight)")
+    parser.add_argument("--cant", type=CANT, nargs="+", default=[0.06], metavar="M", help=f"cants, m, 0 … {MAX_CANT:g}")
     parser.add_argument("--direction", choices=("left", "right"), default="left")
     parser.add_argument("--wind", nargs="+", default=["none"], choices=("none", "outer", "inner", "left", "right"),
                         help="wind directions")
-    parser.add_argument("--wind-speed", type=float, default=10.7, metavar="MS", help="wind speed, m/s (default 10.7)")
+    parser.add_argument("--wind-speed", type=WIND_SPEED_MS, default=10.7, metavar="MS",
+                        help=f"wind speed, m/s, 0 … {MAX_WIND_SPEED:g} (default 10.7; a speed: the directions are --wind)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=V1,V2,...",
                         help="a model parameter axis (repeatable)")
     add_scan_arguments(parser)
@@ -32,17 +34,28 @@ def add_arguments(parser) -> None:
 def axes_of(args) -> dict:
     axes = {"wind": list(args.wind), "cant": list(args.cant),
             "radius": ["inf" if math.isinf(r) else r for r in args.radius]}
-    for name, values in parse_overrides(args.param).items():
+    overrides = overrides_from(args)
+    for name, values in overrides_from(args, "--param", args.param).items():
+        if name in overrides:
+            raise ValueError(f"--param {name}: also given by --set {name}; give it once")
+        items = [v.strip() for v in values.split(",")]
+        if not all(items):
+            raise ValueError(f"--param {name}={values}: expected comma-separated values, e.g. {name}=1e6,2e6")
         try:
-            axes[name] = [float(v) for v in values.split(",")]
+            axes[name] = [float(v) for v in items]
         except ValueError:
-            axes[name] = values.split(",")
+            axes[name] = items
+        if any(isinstance(v, float) and not math.isfinite(v) for v in axes[name]):
+            raise ValueError(f"--param {name}={values}: every value must be finite")
+    for name, values in axes.items():
+        if len(set(map(str, values))) != len(values):
+            raise ValueError(f"{CLI_NAMES.get(name, '--param ' + name)}: a value is given twice ({values})")
     return axes
 
 
 def run(args) -> CommandResult:
     axes = axes_of(args)
-    base = {**parse_overrides(args.overrides), "direction": args.direction, "wind_speed": args.wind_speed,
+    base = {**overrides_from(args), "direction": args.direction, "wind_speed": args.wind_speed,
             "v_min_kmh": args.v_min, "v_max_kmh": args.v_max, "step_kmh": args.step}
     out = output_dir(args, "sweep")
     csv_path = out / "sweep.csv"
