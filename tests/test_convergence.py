@@ -24,7 +24,7 @@ from stability.critical import critical_speed
 from stability.equilibrium import KMH
 from vehicle.builder import build
 from vehicle.model import load_model
-from verification_cases import CASES, CONTACTS
+from verification_cases import CASES, CONTACTS, PARAMETERS
 from vehicle.spec import Track
 
 MAX_CHANGE = 1e-3          # 0.1 %
@@ -45,13 +45,13 @@ class Case:
     reference: float
 
     def model(self, **overrides):
-        return load_model("paper_vehicle", {"contact": self.contact, **overrides})
+        return load_model("paper_vehicle", {**PARAMETERS[self.contact], **overrides})
 
 
 @pytest.fixture(scope="module", params=CONTACTS)
 def case(request) -> Case:
     track, (v_min, v_max, step), _ = CASES[request.param]
-    model = load_model("paper_vehicle", {"contact": request.param})
+    model = load_model("paper_vehicle", PARAMETERS[request.param])
     coarse = critical_speed(build(model.spec, track), v_min=v_min / KMH, v_max=v_max / KMH, step=step / KMH)
     assert coarse.status == "critical", coarse.summary()
     return Case(request.param, track, coarse.critical_speed, vcr(model, track, coarse.critical_speed))

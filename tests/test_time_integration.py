@@ -38,7 +38,7 @@ from stability.critical import critical_speed, stability_at
 from stability.equilibrium import KMH
 from vehicle.builder import BuiltVehicle, build
 from vehicle.model import load_model
-from verification_cases import CASES, CONTACTS
+from verification_cases import CASES, CONTACTS, PARAMETERS
 
 STEP = 1e-3            # s, time step (≈ 320 per hunting period at 3.1 Hz)
 PERIODS = 5            # hunting periods integrated for the growth-rate fit
@@ -61,7 +61,7 @@ class Hunting:
 
 @pytest.fixture(scope="module", params=CONTACTS)
 def hunting(request) -> Hunting:
-    model = load_model("paper_vehicle", {"contact": request.param})
+    model = load_model("paper_vehicle", PARAMETERS[request.param])
     track, (v_min, v_max, step), scale = CASES[request.param]
     built = build(model.spec, track)
     result = critical_speed(built, v_min=v_min / KMH, v_max=v_max / KMH, step=step / KMH)

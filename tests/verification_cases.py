@@ -13,3 +13,8 @@ from vehicle.spec import Track
 CASES = {"cone": (Track(6000.0, "left", 0.06), (300.0, 400.0, 50.0), 1.0),
          "profiles": (Track(), (450.0, 550.0, 25.0), 0.01)}
 CONTACTS = ["cone", pytest.param("profiles", marks=pytest.mark.slow)]
+# The model parameters of each case. These tests compare the linearization with motions of 1 µm–0.1 mm
+# (time integration) and its own numerical settings, so the profiles are linearized locally: a
+# describing function at 3 mm describes a 3 mm motion, not these (and at 3 mm the straight-track
+# wheelset does not hunt below 550 km/h).
+PARAMETERS = {"cone": {"contact": "cone"}, "profiles": {"contact": "profiles", "contact_linearization": "local"}}
