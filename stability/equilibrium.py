@@ -2,7 +2,7 @@
 continued in speed and wind.
 
 ``solve_equilibrium(built, speed, U_y)`` starts from the system's current initial state (the previous
-equilibrium, moved by a secant predictor through the last two), so that a speed scan is a continuation; if Newton fails it retries in smaller steps
+equilibrium), so that a speed scan is a continuation; if Newton fails it retries in smaller steps
 from the last converged operating point. The result carries the state of every body, the per-wheel
 forces and creepages, the suspension deflections and the global force balance.
 """
@@ -100,7 +100,6 @@ def initial_state(built: BuiltVehicle) -> None:
     built.mbs.systemData.SetODE2Coordinates(q.tolist(), exu.ConfigurationType.Initial)
     built.mbs.systemData.SetODE2Coordinates_t(np.zeros_like(q).tolist(), exu.ConfigurationType.Initial)
     built.solved_at = None
-    built.trail.clear()
 
 
 def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> tuple[bool, tuple[str, float] | None]:
@@ -108,9 +107,6 @@ def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> tuple[bool
     (wheelset, lateral shift in m) when it converged outside one). On failure the state is restored."""
     built.set_operating_point(speed, U_y)
     q0 = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
-    guess = _predicted(built.trail, (speed, U_y))
-    if guess is not None:
-        built.mbs.systemData.SetODE2Coordinates(guess.tolist(), exu.ConfigurationType.Initial)
     exu.config.printToConsole = False  # a failed Newton is retried in smaller steps: keep its banner quiet
     try:
         ok = built.mbs.SolveStatic(ss, updateInitialValues=True)
@@ -127,24 +123,7 @@ def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> tuple[bool
                 break
     if not ok:
         built.mbs.systemData.SetODE2Coordinates(q0, exu.ConfigurationType.Initial)
-    else:
-        q = np.asarray(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
-        built.trail[:] = [*built.trail[-1:], ((speed, U_y), q)]
     return ok, outside
-
-
-def _predicted(trail, target) -> np.ndarray | None:
-    """Secant predictor: the state at operating point ``target`` extrapolated (or interpolated) from the
-    last two equilibria along the line through them, when the target lies within 2 of their spacings."""
-    if len(trail) < 2:
-        return None
-    (a, qa), (b, qb) = trail
-    d, t = np.subtract(b, a), np.subtract(target, b)
-    dd = float(d @ d)
-    if dd == 0.0:
-        return None
-    s = float(t @ d) / dd
-    return qb + s * (qb - qa) if -2.0 <= s <= 2.0 else None
 
 
 def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = 1e-9,
@@ -152,13 +131,12 @@ def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, to
     """Equilibrium at speed V (m/s) and lateral air velocity U_y (m/s), continued from the last one.
 
     On failure (EquilibriumError, ContactRangeError) the system keeps its previous equilibrium."""
-    saved = (built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial), built.solved_at,
-             list(built.trail))
+    saved = (built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial), built.solved_at)
     try:
         iterations = _continue(built, speed, U_y, static_settings(tolerance), max_halvings)
     except EquilibriumError:
         built.mbs.systemData.SetODE2Coordinates(saved[0], exu.ConfigurationType.Initial)
-        built.solved_at, built.trail[:] = saved[1], saved[2]
+        built.solved_at = saved[1]
         if saved[1] is not None:
             built.set_operating_point(*saved[1])
         raise

@@ -84,7 +84,6 @@ class BuiltVehicle:
     springs: dict[str, int]
     paper_dofs: dict[str, str] = field(default_factory=dict)  # paper DOF name → coordinate label
     solved_at: tuple[float, float] | None = None  # operating point (V, U_y) of the stored equilibrium
-    trail: list = field(default_factory=list)     # the last two equilibria solved: ((V, U_y), ODE2 coordinates)
 
     def set_operating_point(self, speed: float, lateral_air_velocity: float = 0.0) -> None:
         """Speed V (m/s, > 0) and lateral air velocity U_y (m/s, track frame) for the next solve."""
