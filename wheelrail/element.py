@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import weakref
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -37,6 +38,9 @@ SIDE = np.array([1.0, -1.0])  # left wheel at +y, right wheel at −y
 PER_WHEEL = ("r", "delta", "arm_y", "arm_z", "c_h", "k11", "k22", "k23", "k33")
 POSE = ("roll_r", "z_r")
 LINEARIZATIONS = ("describing", "local")
+
+
+_SPLINES: "weakref.WeakKeyDictionary[ContactTable, dict]" = weakref.WeakKeyDictionary()
 
 
 class AmplitudeRangeError(ValueError):
@@ -121,11 +125,11 @@ class WheelRailElement:
         self.out_of_range = None  # the last lateral shift (m) found outside the table, if any
         c, s = np.cos(heading), np.sin(heading)
         self.to_global = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self.nonlinear = table.spline_of(self.columns(table))
+        self.nonlinear = self._splines(table)
         self._scalar = ScalarSpline(self.nonlinear)
         self.geometry = self._scalar
         self._cos_heading, self._sin_heading = math.cos(heading), math.sin(heading)
-        self._rigid_geometry = None
+        self._gains = {}   # the last describing gains, by (y0, A)
         self.y_range = (table.y[0], table.y[-1])
 
     def columns(self, t: ContactTable) -> np.ndarray:
@@ -158,9 +162,17 @@ class WheelRailElement:
             raise AmplitudeRangeError(
                 f"contact amplitude {amplitude * 1e3:g} mm about y0 = {y0 * 1e3:.2f} mm leaves the contact table "
                 f"({lo * 1e3:.1f} … {hi * 1e3:.1f} mm): lower contact_amplitude or raise contact_y_max")
-        if self._rigid_geometry is None:
-            self._rigid_geometry = self.rigid.spline_of(self.columns(self.rigid))
-        return describing_gain(self._rigid_geometry, y0, amplitude, self.rigid.breaks)
+        key = (y0, amplitude)
+        if key not in self._gains:
+            self._gains = {key: describing_gain(self._splines(self.rigid), y0, amplitude, self.rigid.breaks)}
+        return self._gains[key]
+
+    def _splines(self, t: ContactTable):
+        """The PPoly of columns(t), shared by every element (and build) with the same table and creep law."""
+        per_table = _SPLINES.setdefault(t, {})
+        if self.creep not in per_table:
+            per_table[self.creep] = t.spline_of(self.columns(t))
+        return per_table[self.creep]
 
     @contextmanager
     def quasi_linear(self, y0: float, amplitude: float):
