@@ -97,32 +97,51 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:          # argparse printed the usage and its error (or the help)
         return exc.code if isinstance(exc.code, int) else 2
     prefix = f"railhunt {args.command}: "
+    created: list[Path] = []
     try:
         if args.out is not None:
-            from stability.commands.options import check_output_dir
-
-            check_output_dir(args.out)
+            created = _make_output_dir(args.out)
         result = args.run(args)
-    except KeyboardInterrupt:
+    except (Exception, KeyboardInterrupt) as exc:  # noqa: BLE001 - no traceback reaches a user without --debug
+        for d in reversed(created):          # a refused or failed command leaves no empty --out behind
+            try:
+                d.rmdir()
+            except OSError:
+                break
         if args.debug:
             raise
+        return _report(exc, args, prefix)
+    print(to_json(result.data) if args.json else result.text)
+    return result.exit_code
+
+
+def _make_output_dir(out: Path) -> list[Path]:
+    """Check --out and create it (and its missing parents) before anything is computed, so that a
+    result is never lost at the end; the directories created, outermost first."""
+    from stability.commands.options import check_output_dir
+
+    check_output_dir(out)
+    missing = [p for p in [out, *out.parents] if not p.exists()][::-1]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot be created ({exc.strerror or exc})") from None
+    return missing
+
+
+def _report(exc: BaseException, args, prefix: str) -> int:
+    """Print one line (or a study's list) on stderr for an error; its exit code."""
+    if isinstance(exc, KeyboardInterrupt):
         print(prefix + "interrupted (a study's CSV keeps every case finished so far; rerun to resume)",
               file=sys.stderr)
         return 130
-    except (ValueError, RuntimeError, OSError) as exc:
-        if args.debug:
-            raise
+    if isinstance(exc, (ValueError, RuntimeError, OSError)):
         text = os_error_text(exc) if isinstance(exc, OSError) else str(exc)
         print(prefix + "error: " + text, file=sys.stderr)
         return 2
-    except Exception as exc:  # noqa: BLE001 - no traceback reaches a user without --debug
-        if args.debug:
-            raise
-        print(prefix + f"internal error: {type(exc).__name__}: {exc} (rerun as 'railhunt --debug {args.command} "
-              "...' for the traceback)", file=sys.stderr)
-        return 3
-    print(to_json(result.data) if args.json else result.text)
-    return result.exit_code
+    print(prefix + f"internal error: {type(exc).__name__}: {exc} (rerun as 'railhunt --debug {args.command} ...' "
+          "for the traceback)", file=sys.stderr)
+    return 3
 
 
 if __name__ == "__main__":

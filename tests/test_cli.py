@@ -159,3 +159,44 @@ def test_a_busy_results_file_is_refused(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "sweep.csv is being written by process" in err and "another --out" in err
     assert not (tmp_path / "sweep.csv").exists()
+
+
+SCRIPTS = {
+    "no_parameters.py": ("x = 1\n", r"model script .*no_parameters.py: defines no PARAMETERS"),
+    "no_build.py": ("from vehicle.model import Parameter\nPARAMETERS = {}\n",
+                    r"model script .*no_build.py: defines no build\(p\) function"),
+    "syntax.py": ("PARAMETERS = {}\n\ndef build(p)\n    return None\n",
+                  r"model script .*syntax.py, line 3: SyntaxError: expected ':'"),
+    "raises.py": ("from vehicle.model import Parameter\nPARAMETERS = {'k': Parameter(1.0)}\n\n\ndef build(p):\n"
+                  "    return p['stiffness']\n", r"model script .*raises.py, line 6 \(in build\): KeyError: 'stiffness'"),
+    "imports.py": ("import no_such_module_for_railhunt\n",
+                   r"model script .*imports.py, line 1: ModuleNotFoundError: No module named 'no_such_module_for_railhunt'"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SCRIPTS))
+def test_a_broken_model_script_is_one_line_naming_file_and_line(capsys, tmp_path, name):
+    import re
+
+    source, message = SCRIPTS[name]
+    script = tmp_path / name
+    script.write_text(source)
+    assert main(["equilibrium", str(script), "--speed", "100", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err) and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()                     # the --out made for it is gone again
+    with pytest.raises(ValueError, match=message.split(": ", 1)[-1] if name != "no_parameters.py" else "PARAMETERS"):
+        main(["--debug", "equilibrium", str(script), "--speed", "100"])     # --debug: the exception itself
+
+
+def test_an_existing_file_as_out_is_refused_before_computing(capsys, tmp_path):
+    import time
+
+    target = tmp_path / "results"
+    target.write_text("keep me")
+    start = time.perf_counter()
+    assert main(["equilibrium", "paper_vehicle", "--speed", "300", "--radius", "6000", "--cant", "0.06",
+                 "--out", str(target)]) == 2
+    assert time.perf_counter() - start < 1.0                   # refused before the model is even built
+    assert "--out " + str(target) + ": exists and is not a directory" in capsys.readouterr().err
+    assert target.read_text() == "keep me"

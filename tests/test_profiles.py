@@ -185,7 +185,8 @@ def test_yz_reader(tmp_path):
     metres = tmp_path / "m.csv"
     metres.write_text("\n".join(f"{a * MM},{b * MM}" for a, b in pts))
     assert np.allclose(P.read_yz(metres, "rail", units="m").y, pts[:, 0] * MM)
-    assert P.load(path, "wheel").name == "w"
+    with pytest.warns(UserWarning, match="no flange"):       # a cone: accepted, not silently
+        assert P.load(path, "wheel").name == "w"
     assert P.load(None, "rail").name == "UIC60"
 
 
@@ -259,3 +260,38 @@ def test_profile_validation_and_key():
         P.shipped("S1003")
     with pytest.raises(ValueError, match="conicity = 0"):
         P.cone_wheel(0)
+
+
+def _yz_file(path, y, z):
+    path.write_text("\n".join(f"{a * 1e3:.6f} {b * 1e3:.6f}" for a, b in zip(y, z)))
+    return path
+
+
+@pytest.mark.parametrize("kind, flip, message", [
+    ("wheel", "z", r"the flange points up .* the z axis is the wrong way round \(it would give a negative conicity"),
+    ("wheel", "y", r"the flange lies at y > 0: the y axis is mirrored"),
+    ("rail", "z", r"the rail head points down .* the z axis is the wrong way round"),
+])
+def test_a_profile_file_the_wrong_way_round_is_refused(tmp_path, kind, flip, message):
+    good = P.shipped("S1002" if kind == "wheel" else "UIC60")
+    y, z = (good.y, -good.z) if flip == "z" else (-good.y, good.z)
+    path = _yz_file(tmp_path / f"{kind}.txt", y, z)
+    with pytest.raises(ValueError, match=message):
+        P.load(path, kind)
+    assert P.load(_yz_file(tmp_path / "ok.txt", good.y, good.z), kind).kind == kind      # as shipped: accepted
+
+
+def test_a_flangeless_wheel_of_negative_conicity_is_refused(tmp_path):
+    pts = cone_points()
+    path = tmp_path / "cone_down.txt"
+    path.write_text("\n".join(f"{a} {-b}" for a, b in pts))            # z = −0.05·y: the radius grows outwards
+    with pytest.raises(ValueError, match=r"no flange and a negative conicity \(0.050"):
+        P.load(path, "wheel")
+
+
+def test_profile_units_out_of_range_are_refused(tmp_path):
+    good = P.shipped("S1002")
+    with pytest.raises(ValueError, match=r"too wide, 129613 mm; at most 300 mm.*other units"):
+        P.load(_yz_file(tmp_path / "um.txt", good.y * 1e3, good.z * 1e3), "wheel")    # µm read as mm
+    with pytest.raises(ValueError, match=r"too narrow.*a file in metres read as mm"):
+        P.load(_yz_file(tmp_path / "m.txt", good.y * 1e-3, good.z * 1e-3), "wheel")

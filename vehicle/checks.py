@@ -170,3 +170,20 @@ def check_common(values: dict[str, Any]) -> None:
                 raise ValueError(f"parameter {key} = {path!r}: not a file")
             if not os.access(p, os.R_OK):
                 raise ValueError(f"parameter {key} = {path!r}: cannot be read (permission denied)")
+            try:
+                _read_input(key, p, values)
+            except ValueError as exc:
+                raise ValueError(f"parameter {key}: {exc}") from None
+
+
+def _read_input(key: str, path: Path, values: dict[str, Any]) -> None:
+    """Read an input file as the model will (cheap: a profile or a coefficient table), so that a
+    broken or wrongly oriented one is refused before any case runs."""
+    if key in ("wheel_profile", "rail_profile") and values.get("contact", "profiles") == "profiles":
+        from wheelrail.profiles import load
+
+        load(path, "wheel" if key == "wheel_profile" else "rail")
+    elif key == "aero_table" and values.get("aero", True):
+        from aero.coefficients import load_table
+
+        load_table(path)

@@ -96,8 +96,17 @@ def _script_line(exc: BaseException, filename: str) -> int | None:
     return lines[-1] if lines else None
 
 
+def _display(path) -> str:
+    """A script's path for messages: relative to the working directory when inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except (ValueError, OSError):
+        return str(path)
+
+
 def _script_error(where: str, filename: str, exc: BaseException, doing: str = "") -> ModelScriptError:
     line = _script_line(exc, filename)
+    where = _display(where)
     message = exc.msg if isinstance(exc, SyntaxError) else str(exc)
     return ModelScriptError(f"model script {where}{'' if line is None else f', line {line}'}{doing}: "
                             f"{type(exc).__name__}: {message}")
@@ -136,7 +145,7 @@ def _module(name_or_path: str) -> ModuleType:
 def parameters_of(module: ModuleType) -> dict[str, Parameter]:
     """The model's parameters: COMMON, overridden and extended by the module's PARAMETERS."""
     own = getattr(module, "PARAMETERS", None)
-    where = getattr(module, "__file__", module.__name__)
+    where = _display(getattr(module, "__file__", None) or module.__name__)
     if own is None:
         raise ModelScriptError(f"model script {where}: defines no PARAMETERS (a dict name → vehicle.model.Parameter)")
     if not isinstance(own, dict):
@@ -181,7 +190,7 @@ def load_model(name_or_path: str, overrides: dict[str, Any] | None = None) -> Mo
     where = getattr(module, "__file__", None) or str(name_or_path)
     build = getattr(module, "build", None)
     if not callable(build):
-        raise ModelScriptError(f"model script {where}: defines no build(p) function returning a VehicleSpec")
+        raise ModelScriptError(f"model script {_display(where)}: defines no build(p) function returning a VehicleSpec")
     try:
         spec = build(dict(values))
     except Exception as exc:  # noqa: BLE001 - one line naming the script's line, never a traceback
@@ -190,7 +199,7 @@ def load_model(name_or_path: str, overrides: dict[str, Any] | None = None) -> Mo
             raise                       # railhunt's own check (a spec field, a template name): its message says it
         raise _script_error(where, where, exc, " (in build)") from exc
     if not isinstance(spec, VehicleSpec):
-        raise ModelScriptError(f"model script {where}: build(p) returned {type(spec).__name__}, expected a "
+        raise ModelScriptError(f"model script {_display(where)}: build(p) returned {type(spec).__name__}, expected a "
                                "vehicle.spec.VehicleSpec")
     return Model(Path(str(name_or_path)).stem, spec, values, module)
 

@@ -31,6 +31,9 @@ from scipy.optimize import brentq, minimize_scalar
 KINDS = ("wheel", "rail")
 MIN_POINTS = 10
 MIN_WIDTH = 0.020  # m: narrower profiles are rejected as too narrow
+MAX_WIDTH = 0.300  # m: wider ones too (a file in other units than it says)
+FLANGE_MIN = 0.010  # m: a wheel file's flange reaches at least this far below its tread (S1002: 28 mm)
+HEAD_MIN = 0.005    # m: a rail file's flanks fall at least this far below the top of its head
 MAX_SLOPE = 100.0  # steeper ends are cut off a rotated profile (Profile.rotated)
 
 # SIMPACK processing keys that this reader applies (others are ignored as bookkeeping)
@@ -203,7 +206,61 @@ def check_points(y: np.ndarray, z: np.ndarray, label: str, lines=None) -> None:
                          f"y = {float(y[bad[0] + 1]):.9g} m after {float(y[bad[0]]):.9g} m")
     if y[-1] - y[0] < MIN_WIDTH:
         raise ValueError(f"{label}: too narrow, {1e3 * (y[-1] - y[0]):.3f} mm wide; at least "
-                         f"{1e3 * MIN_WIDTH:.0f} mm needed")
+                         f"{1e3 * MIN_WIDTH:.0f} mm needed (a file in metres read as mm? 'y z' files are in mm)")
+
+
+def check_orientation(profile: "Profile", label: str | None = None) -> None:
+    """ValueError unless a profile read from a file lies in the profile frame (module docstring), in
+    metres: at most MAX_WIDTH wide; a wheel with its flange (≥ FLANGE_MIN below the tread at the
+    taping line y = 0) on the gauge side y < 0 — a flange pointing up, or a flangeless tread of
+    negative conicity, is a z axis the wrong way round; a flange at y > 0 a mirrored y axis; a
+    flangeless tread of positive conicity (a cone) is accepted with a UserWarning —; a rail with its
+    head on top (the flanks ≥ HEAD_MIN below it)."""
+    label = label or profile.name or profile.kind
+    y, z = profile.y, profile.z
+    if y[-1] - y[0] > MAX_WIDTH:
+        raise ValueError(f"{label}: too wide, {1e3 * (y[-1] - y[0]):.0f} mm; at most {1e3 * MAX_WIDTH:.0f} mm "
+                         "(a file in other units than it says? 'y z' files are in mm)")
+    if profile.kind == "wheel":
+        if not y[0] < 0 < y[-1]:
+            raise ValueError(f"{label}: the wheel profile spans y = {1e3 * y[0]:.1f} … {1e3 * y[-1]:.1f} mm and must "
+                             "contain its origin, the taping line y = 0, with the flange at y < 0")
+        z0 = float(profile.height(0.0))
+        gauge, field = y < -0.005, y > 0.005
+        depth = z0 - z[gauge].min(initial=z0)
+        if depth >= FLANGE_MIN:
+            return
+        up = z[gauge].max(initial=z0) - z0
+        if up >= FLANGE_MIN:
+            raise ValueError(f"{label}: the flange points up ({1e3 * up:.1f} mm above the tread at y < 0): the z axis "
+                             "is the wrong way round (it would give a negative conicity and no flange contact); z "
+                             "must point up (a 'y z' file: z up, SIMPACK: z down)")
+        if z0 - z[field].min(initial=z0) >= FLANGE_MIN or z[field].max(initial=z0) - z0 >= FLANGE_MIN:
+            raise ValueError(f"{label}: the flange lies at y > 0: the y axis is mirrored; y must point away from "
+                             "the track centre (the flange at y < 0)")
+        near = np.abs(y) <= 0.010
+        slope = float(np.polyfit(y[near], z[near], 1)[0]) if np.count_nonzero(near) >= 3 else 0.0
+        if slope < 0:
+            raise ValueError(f"{label}: no flange and a negative conicity ({-slope:.3f}: the rolling radius grows "
+                             "towards the field side): the z axis is the wrong way round; z must point up (a 'y z' "
+                             "file: z up, SIMPACK: z down)")
+        import warnings
+
+        warnings.warn(f"{label}: no flange (the gauge side reaches {1e3 * depth:.1f} mm below the tread, less than "
+                      f"{1e3 * FLANGE_MIN:g} mm): a flangeless wheel (conicity {slope:.3f}) has no flange contact",
+                      UserWarning, stacklevel=3)
+        return
+    top = int(np.argmax(z))
+    fall = z[top] - max(z[0], z[-1])
+    if 0 < top < y.size - 1 and fall >= HEAD_MIN:
+        return
+    bottom = int(np.argmin(z))
+    if 0 < bottom < y.size - 1 and min(z[0], z[-1]) - z[bottom] >= HEAD_MIN:
+        raise ValueError(f"{label}: the rail head points down (its flanks rise {1e3 * (min(z[0], z[-1]) - z[bottom]):.1f}"
+                         " mm above it): the z axis is the wrong way round; z must point up (a 'y z' file: z up, "
+                         "SIMPACK: z down)")
+    raise ValueError(f"{label}: no rail head (the top must lie inside the profile with both flanks at least "
+                     f"{1e3 * HEAD_MIN:g} mm below it)")
 
 
 def _first_intersection(y: np.ndarray, z: np.ndarray):
@@ -395,7 +452,9 @@ DEFAULT = {"wheel": "S1002", "rail": "UIC60"}
 def load(source, kind: str, inclination: float = 0.0) -> Profile:
     """A profile of ``kind`` from ``source``: a Profile (returned as is), None (the shipped default:
     S1002 wheel, UIC60 rail), or a file path — ``.prw``/``.prr`` read as SIMPACK, anything else as
-    plain ``y z`` in mm. ``inclination``: the rail inclination already in a file's data."""
+    plain ``y z`` in mm, refused unless it lies in the profile frame (check_orientation: a wheel's
+    flange down at y < 0, a rail's head up). ``inclination``: the rail inclination already in a
+    file's data."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}: must be one of {KINDS}")
     if isinstance(source, Profile):
@@ -406,8 +465,11 @@ def load(source, kind: str, inclination: float = 0.0) -> Profile:
         return shipped(DEFAULT[kind])
     path = Path(source)
     if path.suffix.lower() in (".prw", ".prr"):
-        return read_simpack(path, kind=kind, inclination=inclination)
-    return read_yz(path, kind=kind, inclination=inclination)
+        profile = read_simpack(path, kind=kind, inclination=inclination)
+    else:
+        profile = read_yz(path, kind=kind, inclination=inclination)
+    check_orientation(profile, str(path))
+    return profile
 
 
 # --- generators ------------------------------------------------------------------------------------
