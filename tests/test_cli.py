@@ -200,3 +200,28 @@ def test_an_existing_file_as_out_is_refused_before_computing(capsys, tmp_path):
     assert time.perf_counter() - start < 1.0                   # refused before the model is even built
     assert "--out " + str(target) + ": exists and is not a directory" in capsys.readouterr().err
     assert target.read_text() == "keep me"
+
+
+@pytest.mark.parametrize("command", ["equilibrium", "critical-speed", "amplitude", "root-locus", "mode", "sweep",
+                                     "compare", "render"])
+def test_a_negative_wind_speed_is_refused_by_every_command(capsys, command):
+    argv = [command, "paper_vehicle", "--wind", "outer", "--wind-speed", "-10.7"]
+    if command == "equilibrium":
+        argv += ["--speed", "300", "--radius", "6000"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "argument --wind-speed: -10.7 m/s: must be in [0, 50] m/s" in err and "Traceback" not in err
+
+
+def test_the_sign_of_a_wind_speed_means_a_direction_only_without_one():
+    from stability.cases import resolve_case
+
+    base = {"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06, "contact": "cone"}
+    signed = resolve_case({**base, "wind_speed": -10.7})
+    named = resolve_case({**base, "wind": "inner", "wind_speed": 10.7})
+    assert (signed.wind.towards, signed.wind.speed, signed.U_y) == ("inner", 10.7, named.U_y) and named.U_y > 0
+    with pytest.raises(ValueError, match=r"wind_speed = -10.7 m/s: must be in \[0, 50\] m/s \(a speed: the "
+                                         r"direction is given by wind, here 'outer'\)"):
+        resolve_case({**base, "wind": "outer", "wind_speed": -10.7})
+    with pytest.raises(ValueError, match=r"wind_speed = -60 m/s: must be in \[-50, 50\] m/s \(signed"):
+        resolve_case({**base, "wind_speed": -60.0})
