@@ -53,10 +53,10 @@ def test_doubling_the_quadrature_does_not_move_the_critical_speed(reference, win
 @pytest.mark.parametrize("wind, factor", [
     pytest.param("none", 0.5), pytest.param("outer", 0.5),
     pytest.param("inner", 0.5, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured +2.4 %: the weak window 469–482 km/h (max Re λ +0.10 1/s) peaks at −0.03 1/s with δ0/2, "
+        "measured +2.5 %: the weak window 469–482 km/h (max Re λ +0.10 1/s) peaks at −0.03 1/s with δ0/2, "
         "so the onset moves to the next crossing at 480 km/h"))),
     pytest.param("none", 2.0, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured −1.33 %: doubling δ0 shifts every wheelset's curving equilibrium by 0.1 mm (the tread "
+        "measured −1.30 %: doubling δ0 shifts every wheelset's curving equilibrium by 0.1 mm (the tread "
         "jump's bridge), and with it the trailing wheelsets' describing conicity by 1.7 %"))),
     pytest.param("outer", 2.0), pytest.param("inner", 2.0)])
 def test_virtual_penetration_moves_the_critical_speed_by_at_most_1_percent(reference, approach, wind, factor):
