@@ -388,5 +388,5 @@ def _differences() -> list[str]:
             "* Contact: S1002/UIC60 1:40 at gauge 1435 mm has a contact jump on the tread at ±0.21 mm; railhunt "
             "smooths it by a quasi-elastic table (see README, Method) and linearizes it by a describing function "
             "(see *Contact linearization* above); the paper used one-point rigid contact and the local slope.",
-            "* DOFs: railhunt keeps car-body and frame bounce and pitch free (DESIGN.md), so that lift and pitch "
+            "* DOFs: railhunt keeps car-body and frame bounce and pitch free (README, Method: DOFs), so that lift and pitch "
             "moments reach the wheels; the paper's 17-DOF set fixes them (available as `--set dof_set=paper17`).", ""]
