@@ -6,6 +6,8 @@ sets each result beside the paper's.
 """
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
 import csv
 import platform
 import time
@@ -102,23 +104,24 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
     compare = timed(f"wind conditions, {other} linearization", wind_conditions, MODEL,
                     {**overrides, "contact_linearization": other}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
     _conditions_outputs(o, conditions, compare)
-    study = dict(jobs=jobs, executor=executor, progress=progress)
-    amplitude = timed("amplitude curves V_cr(A), three wind conditions", amplitude_curves, MODEL,
-                      {k: v for k, v in overrides.items() if k not in ("contact_linearization", "contact_amplitude")},
-                      6000.0, 0.06, csv_path=lambda wind: o.case_log(f"amplitude_{wind}"), **study)
-    _amplitude_outputs(o, amplitude)
-    conicity = equivalent_conicity_of(MODEL, overrides)
-    cone = timed("wind conditions on the equivalent cone", wind_conditions, MODEL,
-                 {**overrides, "contact": "cone", "conicity": conicity}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
-    grid = timed("radius × cant × wind grid (Figs. 5–9)", grid_study, MODEL, overrides, plan.radii, plan.cants,
-                 csv_path=o.case_log("grid"), **study)
-    _grid_outputs(o, grid, plan)
-    doe = timed("L25 orthogonal experiment (Figs. 16–19)", orthogonal_experiment, MODEL, overrides,
-                csv_path=o.case_log("doe"), **study)
-    _doe_outputs(o, doe)
-    layouts = timed("layout comparison", layout_comparison, MODEL, overrides, plan.layouts, 6000.0, 0.06,
-                    plan.compare_winds, csv_path=o.case_log("layouts"), **study)
-    _layout_outputs(o, layouts, plan)
+    with _executor(jobs, executor) as pool:   # one worker pool for every study (workers start once)
+        study = dict(jobs=1 if pool is not None else jobs, executor=pool, progress=progress)
+        amplitude = timed("amplitude curves V_cr(A), three wind conditions", amplitude_curves, MODEL,
+                          {k: v for k, v in overrides.items() if k not in ("contact_linearization", "contact_amplitude")},
+                          6000.0, 0.06, csv_path=lambda wind: o.case_log(f"amplitude_{wind}"), **study)
+        _amplitude_outputs(o, amplitude)
+        conicity = equivalent_conicity_of(MODEL, overrides)
+        cone = timed("wind conditions on the equivalent cone", wind_conditions, MODEL,
+                     {**overrides, "contact": "cone", "conicity": conicity}, 6000.0, 0.06, scan=plan.condition_scan_kmh)
+        grid = timed("radius × cant × wind grid (Figs. 5–9)", grid_study, MODEL, overrides, plan.radii, plan.cants,
+                     csv_path=o.case_log("grid"), **study)
+        _grid_outputs(o, grid, plan)
+        doe = timed("L25 orthogonal experiment (Figs. 16–19)", orthogonal_experiment, MODEL, overrides,
+                    csv_path=o.case_log("doe"), **study)
+        _doe_outputs(o, doe)
+        layouts = timed("layout comparison", layout_comparison, MODEL, overrides, plan.layouts, 6000.0, 0.06,
+                        plan.compare_winds, csv_path=o.case_log("layouts"), **study)
+        _layout_outputs(o, layouts, plan)
     machine = f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}, jobs={jobs}"
     report = write_report(o.directory / "report.md", conditions=conditions, compare=compare, amplitude=amplitude,
                           cone=(conicity, cone),
@@ -126,6 +129,13 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
                           machine=machine, parameters=conditions["none"].run.model.parameters, files=o.written())
     o.files.append(report)
     return o
+
+
+def _executor(jobs: int, executor):
+    """The given executor (not shut down here), else a process pool of ``jobs`` workers, else serial (None)."""
+    if executor is not None or jobs <= 1:
+        return contextlib.nullcontext(executor)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=jobs)
 
 
 def other_linearization(conditions) -> str:
