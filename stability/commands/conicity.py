@@ -67,10 +67,10 @@ def _read_dr_table(args) -> tuple[np.ndarray, np.ndarray, float, float, str]:
         raise ValueError(f"--dr {args.dr}: not a text file of numbers") from None
     if dr_mm.size < 3:
         raise ValueError(f"--dr {args.dr}: {dr_mm.size} values; at least 3 needed")
-    if not np.all(np.isfinite(dr_mm)) or np.max(np.abs(dr_mm)) > 100.0:
-        bad = int(np.argmax(~np.isfinite(dr_mm) | (np.abs(np.nan_to_num(dr_mm, nan=1e9)) > 100.0)))
-        raise ValueError(f"--dr {args.dr}: value {bad + 1} = {dr_mm[bad]!r} mm; every Δr must be a finite number of "
-                         "mm in [-100, 100]")
+    bad = np.flatnonzero(~(np.abs(dr_mm) <= 100.0))     # NaN and infinity too
+    if bad.size:
+        raise ValueError(f"--dr {args.dr}: value {bad[0] + 1} = {float(dr_mm[bad[0]])!r} mm; every Δr must be a finite "
+                         "number of mm in [-100, 100]")
     y_mm = np.linspace(args.y_min, args.y_max, dr_mm.size)
     r0_mm = DEFAULT_R0_MM if args.r0 is None else args.r0
     distance_mm = DEFAULT_CONTACT_DISTANCE_MM if args.contact_distance is None else args.contact_distance
