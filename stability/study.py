@@ -495,8 +495,12 @@ class _CsvLog:
                              "use another file, or delete it to recompute")
         file_cases = header[:header.index(HASH)]
         if sorted(file_cases) != sorted(self.case_keys):
+            only_file = [c for c in file_cases if c not in self.case_keys]
+            only_here = [c for c in self.case_keys if c not in file_cases]
+            diff = "; ".join([f"only the file has {only_file}"] * bool(only_file)
+                             + [f"only this study has {only_here}"] * bool(only_here))
             raise ValueError(f"csv_path: {self.path} holds a study over the case columns {file_cases}, this study's "
-                             f"cases have {self.case_keys}; use another file, or delete it to recompute")
+                             f"cases have {self.case_keys} ({diff}); use another file, or delete it to recompute")
         self.columns = self.case_keys + [HASH] + [c for c in header[len(file_cases) + 1:] if c != ERROR] + [ERROR]
         records = list(reader)
         if not text.endswith("\n") and records:

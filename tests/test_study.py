@@ -239,7 +239,8 @@ def test_bad_arguments(tmp_path):
 def test_csv_of_another_study_is_refused(tmp_path):
     out = tmp_path / "study.csv"
     run_study(model, CASES, csv_path=out, progress=False)
-    with pytest.raises(ValueError, match=r"csv_path.*holds a study over the case columns \['x', 'n'\]"):
+    with pytest.raises(ValueError, match=r"csv_path.*holds a study over the case columns \['x', 'n'\].*\(only the "
+                                         r"file has \['n'\]; only this study has \['m'\]\)"):
         run_study(model, [{"x": 1.0, "m": 1}], csv_path=out, progress=False)
     with pytest.raises(ValueError, match="csv_path.*case columns"):          # 'n' is a case column there
         run_study(model, [{"x": 0.5}], csv_path=out, progress=False)
