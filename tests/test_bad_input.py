@@ -29,8 +29,6 @@ SECONDS = 3.0          # a refusal must come long before a computation would end
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """Input files: profiles the wrong way round, aero tables, broken model scripts, a Δr table."""
-    import numpy as np
-
     from wheelrail.profiles import shipped
 
     d = tmp_path_factory.mktemp("inputs")
@@ -45,7 +43,7 @@ def files(tmp_path_factory):
     narrow = [line for line in shipped_table if line.startswith("#") or line.startswith("beta_deg")
               or (line[:1].isdigit() and float(line.split(",")[0]) <= 10.0)]
     (d / "narrow_aero.csv").write_text("\n".join(narrow) + "\n")
-    broken = [line for line in shipped_table]
+    broken = list(shipped_table)
     broken[-3] = broken[-3].replace(",", ",x", 1)
     (d / "broken_aero.csv").write_text("\n".join(broken) + "\n")
     (d / "syntax.py").write_text("PARAMETERS = {}\n\ndef build(p)\n    return None\n")
@@ -59,7 +57,7 @@ def files(tmp_path_factory):
             "narrow_aero": str(d / "narrow_aero.csv"), "broken_aero": str(d / "broken_aero.csv"),
             "syntax": str(d / "syntax.py"), "no_parameters": str(d / "no_parameters.py"),
             "raises": str(d / "raises.py"), "dr_nan": str(d / "dr_nan.dat"), "a_file": str(d / "a_file"),
-            "dir": str(d), "np": np}
+            "dir": str(d)}
 
 
 @pytest.fixture(scope="module")
