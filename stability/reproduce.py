@@ -6,7 +6,6 @@ sets each result beside the paper's.
 """
 from __future__ import annotations
 
-import concurrent.futures
 import contextlib
 import csv
 import platform
@@ -24,6 +23,7 @@ from .paper import (amplitude_curves, FEW_CENSORED, LINEARIZATIONS, PAPER_CRITIC
                     grid_study, grid_table, is_censored, layout_comparison, orthogonal_experiment, percent_change,
                     percent_change_bounds, wind_conditions)
 from .report import write_report
+from .study import process_pool
 
 MODEL = "paper_vehicle"
 LAYOUTS = ("paper", "no_yaw_dampers", "rigid_yaw_dampers")
@@ -135,7 +135,7 @@ def _executor(jobs: int, executor):
     """The given executor (not shut down here), else a process pool of ``jobs`` workers, else serial (None)."""
     if executor is not None or jobs <= 1:
         return contextlib.nullcontext(executor)
-    return concurrent.futures.ProcessPoolExecutor(max_workers=jobs)
+    return process_pool(jobs)   # its workers end with this process (Ctrl-C, SIGTERM, kill -9)
 
 
 def other_linearization(conditions) -> str:

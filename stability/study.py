@@ -354,6 +354,25 @@ def _end_workers(executor: cf.ProcessPoolExecutor) -> None:
                 p.kill()
 
 
+@contextlib.contextmanager
+def process_pool(jobs: int) -> Iterator[cf.ProcessPoolExecutor]:
+    """A ``ProcessPoolExecutor`` of ``jobs`` workers for several studies (``executor=``), whose workers
+    end with this process as run_study's own pool's do: Ctrl-C, SIGTERM (while the block runs) or an
+    exception leaving the block ends them at once, not after their running cases; the parent's death
+    (kill -9) ends them too."""
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise ValueError(f"jobs: must be an integer ≥ 1, got {jobs!r}")
+    pool = cf.ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    try:
+        with _sigterm_as_interrupt():
+            yield pool
+    except BaseException:
+        _end_workers(pool)
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
 def _outcomes(func, cases: list[dict], executor, jobs: int) -> Iterator[tuple[int, Any]]:
     """Yield (index, result or the exception raised) as cases finish."""
     if executor is None and jobs == 1:

@@ -301,7 +301,7 @@ def test_parallel_rows_end_in_case_order(tmp_path):
 
 SCRIPT = """
 import os, sys, time
-from stability.study import run_study
+from stability.study import process_pool, run_study
 
 
 def slow(case):
@@ -312,11 +312,15 @@ def slow(case):
 
 if __name__ == "__main__":
     cases = [{"n": i} for i in range(int(sys.argv[3]))]
-    run_study(slow, cases, csv_path=sys.argv[1], jobs=int(sys.argv[4]), progress=False)
+    if sys.argv[5] == "pool":          # a caller's pool shared by studies, as railhunt reproduce does
+        with process_pool(int(sys.argv[4])) as pool:
+            run_study(slow, cases, csv_path=sys.argv[1], executor=pool, progress=False)
+    else:
+        run_study(slow, cases, csv_path=sys.argv[1], jobs=int(sys.argv[4]), progress=False)
 """
 
 
-def _start(tmp_path, n_cases, jobs, sleep):
+def _start(tmp_path, n_cases, jobs, sleep, pool="own"):
     import subprocess
     import sys
 
@@ -324,7 +328,7 @@ def _start(tmp_path, n_cases, jobs, sleep):
     script.write_text(SCRIPT)
     (tmp_path / "pids").mkdir(exist_ok=True)
     return subprocess.Popen([sys.executable, str(script), str(tmp_path / "s.csv"), str(tmp_path / "pids"),
-                             str(n_cases), str(jobs)], env={**os.environ, "SLEEP": str(sleep)},
+                             str(n_cases), str(jobs), pool], env={**os.environ, "SLEEP": str(sleep)},
                             stderr=subprocess.PIPE, text=True)
 
 
@@ -348,11 +352,12 @@ def _alive(pid):
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs /proc to watch processes")
+@pytest.mark.parametrize("pool", ["own", "pool"])
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM", "SIGKILL"])
-def test_interrupting_the_parent_ends_its_workers(tmp_path, sig):
+def test_interrupting_the_parent_ends_its_workers(tmp_path, sig, pool):
     import signal
 
-    proc = _start(tmp_path, n_cases=6, jobs=2, sleep=60)
+    proc = _start(tmp_path, n_cases=6, jobs=2, sleep=60, pool=pool)
     pids_dir = tmp_path / "pids"
     assert _wait_for(lambda: len(list(pids_dir.iterdir())) == 2, 30), proc.stderr.read() if proc.poll() else ""
     workers = [int(p.name.split("-")[1]) for p in pids_dir.iterdir()]
