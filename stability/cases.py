@@ -29,7 +29,7 @@ from vehicle.builder import BuiltVehicle, build
 from vehicle.model import Model, load_model
 from vehicle.spec import Track
 
-from .critical import CriticalSpeed, critical_speed
+from .critical import MAX_SCAN_SPEEDS, CriticalSpeed, critical_speed
 from .equilibrium import KMH
 
 CASE_KEYS = ("model", "radius", "cant", "wind", "wind_speed", "direction", "v_min_kmh", "v_max_kmh", "step_kmh")
@@ -38,7 +38,6 @@ DEFAULT_SCAN_KMH = (100.0, 600.0, 20.0)  # v_min, v_max, scan step
 WINDS = ("none", "outer", "inner", "left", "right")
 DIRECTIONS = ("left", "right")
 SPEED_RANGE_KMH = (1.0, 800.0)  # vehicle speeds (km/h): creep forces ∝ 1/V below, no wheel-rail data above
-MAX_SCAN_SPEEDS = 1000          # speeds of one scan ((v_max − v_min)/step + 1) at most
 MIN_RADIUS = 150.0              # m: below it a wheelset cannot curve within the contact table (flange, ±12 mm)
 MAX_CANT = 0.2                  # m: above the 180 mm of EN 13803 and any line in service
 MAX_CANT_RATIO = 0.15           # cant / (2·half_gauge) at most (a cant angle of 8.6°)

@@ -53,6 +53,7 @@ def stability_at(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, toleran
                       lin.contact)
 
 
+MAX_SCAN_SPEEDS = 1000    # speeds of one scan ((v_max − v_min)/step + 1) at most
 STATUSES = ("critical", "stable", "equilibrium_limit", "amplitude_limit", "unstable_at_v_min")
 WINDOW_DEPTH = 1.0        # 1/s: a local maximum of max Re λ above −WINDOW_DEPTH is searched for a hidden window
 WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more than this
@@ -134,6 +135,11 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
         raise ValueError(f"v_min = {v_min * KMH:g} km/h, v_max = {v_max * KMH:g} km/h: need 0 < v_min < v_max")
     if not step > 0:
         raise ValueError(f"step = {step * KMH:g} km/h: must be > 0")
+    n_scan = max(2, int(np.ceil((v_max - v_min) / step)) + 1)
+    if n_scan > MAX_SCAN_SPEEDS:
+        raise ValueError(f"step = {step * KMH:g} km/h: the scan {v_min * KMH:g}–{v_max * KMH:g} km/h would have "
+                         f"{n_scan} speeds, more than {MAX_SCAN_SPEEDS}; use a step ≥ "
+                         f"{(v_max - v_min) * KMH / (MAX_SCAN_SPEEDS - 1):.3g} km/h")
     start = time.perf_counter()
     points: dict[float, SpeedPoint] = {}
 
@@ -143,7 +149,7 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
         return points[v]
 
     limit = None
-    for v in np.linspace(v_min, v_max, max(2, int(np.ceil((v_max - v_min) / step)) + 1)):
+    for v in np.linspace(v_min, v_max, n_scan):
         try:
             at(float(v))
         except (EquilibriumError, AmplitudeRangeError) as exc:

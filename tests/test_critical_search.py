@@ -82,3 +82,10 @@ def test_vehicle_coarse_scan_finds_the_onset_below_the_limit():
     assert coarse.status == fine.status == "critical"
     assert coarse.critical_speed * KMH == pytest.approx(fine.critical_speed * KMH, abs=0.02)
     assert coarse.critical_speed * KMH < coarse.limit[0] * KMH
+
+
+def test_a_scan_with_too_many_speeds_is_refused_before_computing(monkeypatch):
+    calls = synthetic(monkeypatch, lambda v: -0.3)
+    with pytest.raises(ValueError, match="more than 1000"):
+        critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=0.1 / KMH)
+    assert calls == []
