@@ -2,8 +2,8 @@
 
 By default: conical wheels on knife-edge rails, constant creep coefficients, no saturation, no spin
 inertia, so that the linear model is the textbook one: gravitational stiffness W·λ/b, no
-gravitational yaw stiffness, and a critical speed given by the Hurwitz condition (DESIGN.md,
-"Verification ladder" 3). The yaw spring k_ψ is a pair of longitudinal springs at ±1 m.
+gravitational yaw stiffness, and a critical speed given by the Hurwitz condition (the characteristic
+equation in tests/test_single_wheelset.py). The yaw spring k_ψ is a pair of longitudinal springs at ±1 m.
 """
 from vehicle.model import Parameter, contact_spec
 from vehicle.spec import G, GROUND, Body, SpringDamper, VehicleSpec, WheelsetSpec

@@ -22,7 +22,7 @@ System (track frame x forward, y left, z up; all SI):
   C_H from exact Hertz theory (wheel transverse curvature 0, rail 1/0.3 m: the cone model's nominal
   values). The normal points to the track centre: n_i = (0, −σ sin δ_i, cos δ_i); the lateral
   creep force acts along t_i = (0, cos δ_i, σ sin δ_i).
-* creepages (DESIGN.md): ξx,i = −(r_i − r0)/r0 − σ b ψ̇/V, ξy,i = ((ẏ + r0 φ̇)/V − ψ)·cos δ_i;
+* creepages (wheelrail/creep.py): ξx,i = −(r_i − r0)/r0 − σ b ψ̇/V, ξy,i = ((ẏ + r0 φ̇)/V − ψ)·cos δ_i;
   creep forces −f11·ξx, −f22·ξy (f23 = f33 = 0: no spin terms).
 * gyroscopic moments of the spinning wheelset: M_x = +I_wy(V/r0)ψ̇, M_z = −I_wy(V/r0)φ̇.
 

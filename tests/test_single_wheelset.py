@@ -14,7 +14,7 @@ from vehicle.spec import Track
 def hurwitz_critical_speed(p, coupled: bool) -> float:
     """Critical speed (m/s) of (m s² + F2 c_y s/V + k̃y)(I s² + F1 b² s/V + kψ) + F1 F2 λ b/(r0 c) = 0.
 
-    coupled=False: DESIGN.md's two-DOF equation verbatim (c_y = 1, c = 1, k̃y = ky + Wλ/b).
+    coupled=False: the textbook two-DOF equation verbatim (c_y = 1, c = 1, k̃y = ky + Wλ/b).
     coupled=True: the same equation with the first-order couplings of a wheelset that rolls on its
     cones (κ = λ r0/b): the lateral creepage carries r0·φ̇ = κ·ẏ (paper eq. 9), and the roll balance
     moves load between the wheels by r0·Y/b, which multiplies every lateral force by 1/(1 − κ):
@@ -55,7 +55,7 @@ def test_critical_speed_equals_hurwitz_with_rolling_couplings(ky, kpsi):
 
 @pytest.mark.parametrize("ky, kpsi", [(0.1e6, 0.5e6), (0.5e6, 0.2e6), (2.0e6, 0.5e6)])
 def test_critical_speed_equals_design_hurwitz_at_small_conicity(ky, kpsi):
-    """At λ = 0.005 the rolling couplings are 0.3 %: DESIGN.md's two-DOF result holds verbatim."""
+    """At λ = 0.005 the rolling couplings are 0.3 %: the textbook two-DOF result holds verbatim."""
     v, p = model_critical_speed({"ky": ky, "kpsi": kpsi, "conicity": 0.005})
     assert v == pytest.approx(hurwitz_critical_speed(p, coupled=False), rel=5e-3)
 

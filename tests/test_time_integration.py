@@ -13,7 +13,7 @@ equilibrium that ``solve_equilibrium`` leaves in the initial state, plus a small
   included — follows Re{f·e^{λt}};
 * the equilibrium is a steady state of the dynamic solver.
 
-Integrator (what works, DESIGN.md "The Exudyn model"): the implicit trapezoidal rule
+Integrator (what works with Exudyn 1.13): the implicit trapezoidal rule
 (``TrapezoidalIndex2``, no numerical damping; generalized-α with spectral radius 1 gives the same
 numbers), a fixed step of 1 ms (≈ 320 steps per hunting period), ``computeInitialAccelerations =
 False``: the massless damper nodes make M singular, and with the default ``True`` Exudyn prints "System

@@ -74,7 +74,7 @@ def primary_relief(model, eq):
 
 def test_paper17_dof_set_loses_the_lift_in_its_constraints():
     """With bounce and pitch fixed (the paper's DOF set) the constraints swallow the lift: the wheel
-    loads do not change — the reason the default DOF set is 'full' (DESIGN.md)."""
+    loads do not change — the reason the default DOF set is 'full' (README, Method: DOFs)."""
     model = load_model("paper_vehicle", {"contact": "cone", "dof_set": "paper17"})
     no_aero = load_model("paper_vehicle", {"contact": "cone", "dof_set": "paper17", "aero": False})
     straight = Track()

@@ -5,7 +5,8 @@ Bodies are ``NodeRigidBodyRxyz`` + ``ObjectRigidBody``; DOFs a layout does not k
 points; a damper with series stiffness gets a massless ``NodePoint`` between its spring and damper.
 Every wheelset carries one wheel–rail force element (an ``ObjectGenericODE2``), the car body the
 aerodynamic one. Gravity and centrifugal force are mass-proportional loads that depend on the speed
-only, so they are Loads; everything state-dependent is a GenericODE2 object (DESIGN.md).
+only, so they are Loads; everything state-dependent is a GenericODE2 object (Exudyn's
+ComputeLinearizedSystem leaves load user functions out of the Jacobian).
 """
 from __future__ import annotations
 

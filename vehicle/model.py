@@ -69,7 +69,7 @@ COMMON: dict[str, Parameter] = {
     "mu": Parameter(0.3, "-", "typical (dry rail)", "wheel-rail friction coefficient"),
     "c33": Parameter("kalker", "-", "Kalker's linear theory, solved by railhunt (wheelrail/data/kalker_c33.csv)",
                      "Kalker spin-spin coefficient C33: kalker (of each Hertz ellipse) or a number (0 sets f33 = 0)"),
-    "dof_set": Parameter("full", "", "DESIGN.md", "full (bounce/pitch free) or paper17 (fixed, as in the paper)",
+    "dof_set": Parameter("full", "", "railhunt (README, Method: DOFs)", "full (bounce/pitch free) or paper17 (fixed, as in the paper)",
                          ("full", "paper17")),
 }
 

@@ -2,7 +2,7 @@
 
 Wheel index 0 = left (y = +b[0]), 1 = right (y = -b[1]); track frame x forward, y left, z up.
 Creepage = slip velocity of the wheel relative to the rail / V; the creep force on the wheel is -f xi
-(paper eqs. 9–15, DESIGN.md "Wheelset kinematics").
+(paper eqs. 9–15; each function states its formulas).
 
 Verification options need no extra switches:
 

@@ -3,8 +3,8 @@
 For the state (q, q̇) of the wheelset node it returns the generalised forces of both wheels: quasi-
 elastic Hertz normal forces on the rigid contact geometry, creep forces and spin moments (Kalker +
 Shen–Hedrick–Elkins, or constant coefficients), and the gyroscopic moments of the spinning wheelset
-including the steady one from the track yaw rate V·κ. Kinematics and signs: DESIGN.md "Wheelset
-kinematics" and docs/conventions.md. The gravitational restoring force is not added: it comes out of
+including the steady one from the track yaw rate V·κ. Kinematics and signs: the formulas of
+wheelrail/creep.py and docs/conventions.md. The gravitational restoring force is not added: it comes out of
 the directions of the normal forces.
 
 Normal contact: the contact table gives the rigid-contact height z_r(y) and roll φ_r(y) of the
