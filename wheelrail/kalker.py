@@ -95,6 +95,17 @@ def _nu_basis(nu: float) -> np.ndarray:
     return np.array([8.0 * (nu - 0.25) * (nu - 0.5), -16.0 * nu * (nu - 0.5), 8.0 * nu * (nu - 0.25)])
 
 
+def _ratio(a_over_b, nu) -> tuple[np.ndarray, np.ndarray]:
+    """(a > b, g = the smaller semi-axis over the larger) of checked inputs a/b > 0 and 0 ≤ nu ≤ 0.5."""
+    r = np.asarray(a_over_b, dtype=float)
+    if r.size and not (r.min() > 0.0 and r.max() < np.inf):
+        raise ValueError(f"a_over_b must be finite and > 0; got {r[~(np.isfinite(r) & (r > 0.0))][:5]}")
+    if not 0.0 <= nu <= 0.5:
+        raise ValueError(f"nu = {nu!r}: must be in [0, 0.5]")
+    a_longer = r > 1.0
+    return a_longer, np.where(a_longer, 1.0 / r, r)
+
+
 def kalker_coefficients(a_over_b, nu):
     """Kalker's dimensionless linear creep coefficients (C11, C22, C23) [-].
 
@@ -103,13 +114,7 @@ def kalker_coefficients(a_over_b, nu):
     In the table range 1/C is interpolated over nu = 0, 0.25, 0.5 by the Lagrange parabola.
     C33: `spin_coefficient`.
     """
-    r = np.asarray(a_over_b, dtype=float)
-    if r.size and not (r.min() > 0.0 and r.max() < np.inf):
-        raise ValueError(f"a_over_b must be finite and > 0; got {r[~(np.isfinite(r) & (r > 0.0))][:5]}")
-    if not 0.0 <= nu <= 0.5:
-        raise ValueError(f"nu = {nu!r}: must be in [0, 0.5]")
-    a_longer = r > 1.0
-    g = np.where(a_longer, 1.0 / r, r)
+    a_longer, g = _ratio(a_over_b, nu)
     c_nu = _interpolate_table(np.where(a_longer, 2.0 - g, g))  # (..., coefficient, nu)
     c = 1.0 / ((1.0 / c_nu) @ _nu_basis(nu))
     small = g < G_MIN_TABLE
@@ -156,13 +161,7 @@ def spin_coefficient(a_over_b, nu):
     g < 0.02: the strip limit `c33_strip_limit` for a < b (0.04–0.8 % from the g = 0.02 row); the
     g = 0.02 row for a > b (a/b > 50, hardly met on wheel and rail; from g = 0.05 to 0.02 C33 changes
     by -0.2 %, -8 %, -32 % for nu = 0, 0.25, 0.5)."""
-    r = np.asarray(a_over_b, dtype=float)
-    if r.size and not (r.min() > 0.0 and r.max() < np.inf):
-        raise ValueError(f"a_over_b must be finite and > 0; got {r[~(np.isfinite(r) & (r > 0.0))][:5]}")
-    if not 0.0 <= nu <= 0.5:
-        raise ValueError(f"nu = {nu!r}: must be in [0, 0.5]")
-    a_longer = r > 1.0
-    g = np.where(a_longer, 1.0 / r, r)
+    a_longer, g = _ratio(a_over_b, nu)
     t_rows, c = _c33_table()
     q_rows = c * np.minimum(t_rows, 1.0)[:, None] * (1.0 - np.array(NUS))   # Q at the rows
     t = np.clip(np.where(a_longer, 2.0 - g, g), t_rows[0], t_rows[-1])
