@@ -295,3 +295,18 @@ def test_profile_units_out_of_range_are_refused(tmp_path):
         P.load(_yz_file(tmp_path / "um.txt", good.y * 1e3, good.z * 1e3), "wheel")    # µm read as mm
     with pytest.raises(ValueError, match=r"too narrow.*a file in metres read as mm"):
         P.load(_yz_file(tmp_path / "m.txt", good.y * 1e-3, good.z * 1e-3), "wheel")
+
+
+def test_a_long_non_monotonic_profile_is_refused_without_the_quadratic_search(monkeypatch):
+    """A million points turning back once: refused by the monotonicity rule (O(n)); the quadratic
+    self-intersection search only runs up to MAX_CROSSING_SEARCH points."""
+    def quadratic(*_):
+        raise AssertionError("the quadratic crossing search ran on a long profile")
+
+    monkeypatch.setattr(P, "_first_intersection", quadratic)
+    y = np.linspace(-0.07, 0.06, 10**6)
+    z = 1e-3 * np.sin(100 * y)
+    y[500000] = y[499990]
+    assert len(y) > P.MAX_CROSSING_SEARCH
+    with pytest.raises(ValueError, match="not monotonic in y .* at point 500000"):
+        P.check_points(y, z, "long")

@@ -184,6 +184,9 @@ def rail_reference(rail: Profile, angle: float = 0.0, depth: float = 0.014,
     return z_top, float(c * v - s * rail.spline(v))
 
 
+MAX_CROSSING_SEARCH = 5000  # points: up to this, a non-monotonic profile's self-intersection is named
+
+
 def check_points(y: np.ndarray, z: np.ndarray, label: str, lines=None) -> None:
     """Raise ValueError unless (y, z) is a usable profile: finite, >= MIN_POINTS points, no
     self-intersection, strictly increasing y, at least MIN_WIDTH wide. ``lines`` (optional) gives
@@ -198,7 +201,8 @@ def check_points(y: np.ndarray, z: np.ndarray, label: str, lines=None) -> None:
         raise ValueError(f"{label}: non-finite coordinate at {where(bad[0])}")
     bad = np.flatnonzero(np.diff(y) <= 0)
     if bad.size:  # a graph z(y) cannot self-intersect: only look for crossings when y turns back
-        pair = _first_intersection(y, z)
+        # (the crossing search is quadratic: for long files the monotonicity message alone, O(n))
+        pair = _first_intersection(y, z) if len(y) <= MAX_CROSSING_SEARCH else None
         if pair is not None:
             raise ValueError(f"{label}: self-intersecting, segment from {where(pair[0])} crosses "
                              f"segment from {where(pair[1])}")
