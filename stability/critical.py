@@ -60,7 +60,6 @@ WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more 
 WINDOW_XTOL = 0.25 / KMH  # m/s: resolution of that search
 REFINE_WIDTH = 2.5 / KMH  # m/s: intervals below the first onset are bisected down to this where needed
 REFINE_MAX = 40           # largest number of such bisections per search
-AMPLITUDE_LIMIT = "the describing function cannot be formed"   # how an amplitude_limit's reason starts
 LIMIT_RESOLUTION = 2.5 / KMH  # m/s: the equilibrium limit is bisected to this
 LIMIT_FILL = 10.0 / KMH       # m/s: finest spacing at which the interval up to the limit is examined
 FLANGE_NEAR = 0.9         # a wheelset beyond this fraction of the flange-contact onset "reaches the flange"
@@ -95,13 +94,6 @@ class CriticalSpeed:
     @property
     def frequency_hz(self) -> float | None:
         return None if self.critical_speed is None else self.point.frequency_hz
-
-    @property
-    def limit_speed(self) -> float:
-        """The speed (m/s) up to which the answer holds: the critical speed, the equilibrium limit or v_max."""
-        if self.critical_speed is not None:
-            return self.critical_speed
-        return self.limit[0] if self.limit is not None else self.scan[-1].speed
 
     def summary(self) -> dict:
         """JSON-ready numbers (km/h, Hz, mm)."""
@@ -148,7 +140,7 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
             points[v] = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon)
         return points[v]
 
-    limit = None
+    limit, limit_status = None, None
     for v in np.linspace(v_min, v_max, n_scan):
         try:
             at(float(v))
@@ -156,7 +148,7 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
             if not points:
                 raise
             last = max(points)
-            limit = _limit(built, at, last, exc)
+            limit, limit_status = _limit(built, at, last, exc)
             fill = min(step, LIMIT_FILL)
             n_fill = int(np.ceil((limit[0] - last) / fill))
             for u in np.linspace(last, limit[0], n_fill + 1)[1:-1] if n_fill > 1 else ():
@@ -190,9 +182,7 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = 100 
     elif onset is not None:
         status, first = "critical", crossings[onset][0]
     else:
-        status = "stable" if limit is None else ("amplitude_limit" if limit[1].startswith(AMPLITUDE_LIMIT)
-                                                 else "equilibrium_limit")
-        first = None
+        status, first = limit_status or "stable", None
     return CriticalSpeed(status, first, v_min, v_max, crossings, point, scan, time.perf_counter() - start, limit)
 
 
@@ -232,9 +222,10 @@ def _search_window(f, lo: float, hi: float) -> None:
         pass  # an equilibrium gap inside the scan: the scan points around it stand
 
 
-def _limit(built: BuiltVehicle, at, last: float, exc: Exception) -> tuple[float, str]:
-    """(highest speed with an equilibrium, reason in a user's words) after ``exc`` cut the scan above
-    ``last`` (m/s): the interval up to the failure is examined by bisection to LIMIT_RESOLUTION."""
+def _limit(built: BuiltVehicle, at, last: float, exc: Exception) -> tuple[tuple[float, str], str]:
+    """((highest speed examined, reason in a user's words), status 'equilibrium_limit' or
+    'amplitude_limit') after ``exc`` cut the scan above ``last`` (m/s): the interval up to the
+    failure is examined by bisection to LIMIT_RESOLUTION."""
     converged, failed = getattr(exc, "converged", None), getattr(exc, "failed", None)
     if converged is not None and converged[0] > last * (1 + 1e-9):
         try:
@@ -251,7 +242,7 @@ def _limit(built: BuiltVehicle, at, last: float, exc: Exception) -> tuple[float,
         except (EquilibriumError, AmplitudeRangeError) as e:
             high, exc = mid, e
     if isinstance(exc, AmplitudeRangeError):
-        return last, f"{AMPLITUDE_LIMIT} above {last * KMH:.1f} km/h: {exc}"
+        return (last, f"the describing function cannot be formed above {last * KMH:.1f} km/h: {exc}"), "amplitude_limit"
     reasons = []
     for w in at(last).contact.wheelsets:
         onset = built.wheel_rail[w["wheelset"]].rigid.flange_onset
@@ -266,7 +257,7 @@ def _limit(built: BuiltVehicle, at, last: float, exc: Exception) -> tuple[float,
         residual = getattr(exc, "residual", None)
         reasons.append(f"Newton did not converge above {last * KMH:.1f} km/h{above}"
                        + ("" if residual is None else f": residual {residual:.3g}"))
-    return last, "; ".join(reasons)
+    return (last, "; ".join(reasons)), "equilibrium_limit"
 
 
 def root_locus(scan: list[SpeedPoint], start: complex, start_speed: float) -> tuple[np.ndarray, np.ndarray]:

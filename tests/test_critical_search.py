@@ -8,16 +8,20 @@ from stability import critical
 from stability.cases import run_case
 from stability.equilibrium import KMH, EquilibriumError
 from stability.linear import ContactLinearization
+from wheelrail.element import AmplitudeRangeError
 
 
-def synthetic(monkeypatch, max_real, limit_kmh=None):
-    """critical.stability_at replaced by max_real(V in km/h); no equilibrium above limit_kmh."""
+def synthetic(monkeypatch, max_real, limit_kmh=None, amplitude_limit_kmh=None):
+    """critical.stability_at replaced by max_real(V in km/h); no equilibrium above limit_kmh, no
+    describing function above amplitude_limit_kmh."""
     calls = []
 
     def fake(built, v, U_y=0.0, **_):
         calls.append(v * KMH)
         if limit_kmh is not None and v * KMH > limit_kmh:
             raise EquilibriumError("no equilibrium", converged=None, failed=(v, U_y), residual=1e3)
+        if amplitude_limit_kmh is not None and v * KMH > amplitude_limit_kmh:
+            raise AmplitudeRangeError("y0 ± A leaves the contact table")
         m = float(max_real(v * KMH))
         contact = ContactLinearization("describing", 3e-3)
         return critical.SpeedPoint(v, m, complex(m, 20.0), -np.inf, None, None, contact)
@@ -89,3 +93,10 @@ def test_a_scan_with_too_many_speeds_is_refused_before_computing(monkeypatch):
     with pytest.raises(ValueError, match="more than 1000"):
         critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=0.1 / KMH)
     assert calls == []
+
+
+def test_a_scan_cut_by_the_describing_function_is_an_amplitude_limit(monkeypatch):
+    synthetic(monkeypatch, lambda v: -0.3, amplitude_limit_kmh=380.0)
+    r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=50 / KMH)
+    assert r.status == "amplitude_limit"
+    assert r.limit[0] * KMH == pytest.approx(350.0) and "describing function cannot be formed" in r.limit[1]

@@ -152,7 +152,7 @@ class WheelRailElement:
 
     def lateral_shift(self, q) -> float:
         """Lateral shift y (m) of the wheelset in its own track frame for node coordinates q."""
-        return float(-self.to_global[1, 0] * q[0] + self.to_global[0, 0] * q[1])
+        return float(-self._sin_heading * q[0] + self._cos_heading * q[1])
 
     def describing_gains(self, y0: float, amplitude: float) -> np.ndarray:
         """First-harmonic gains N_f(y0, A) (wheelrail.describing) of every contact column on the
@@ -187,13 +187,14 @@ class WheelRailElement:
     def conicities(self, y0: float, amplitude: float) -> tuple[float, float | None]:
         """(local, describing) conicity at y0 (m): ½·dΔr/dy of the equilibrium's table and ½·N_Δr(y0, A)
         of the rigid geometry (None when y0 ± A leaves it)."""
-        sides = [self.column("r", 0), self.column("r", 1)]
-        local = 0.5 * float(np.diff(self.nonlinear(y0, 1)[sides])[0]) * -1.0
+        left, right = self.column("r", 0), self.column("r", 1)
+        slope = self.nonlinear(y0, 1)
+        local = 0.5 * float(slope[left] - slope[right])
         try:
-            gain = self.describing_gains(y0, amplitude)[sides]
+            gain = self.describing_gains(y0, amplitude)
         except AmplitudeRangeError:
             return local, None
-        return local, 0.5 * float(gain[0] - gain[1])
+        return local, 0.5 * float(gain[left] - gain[right])
 
     def evaluate(self, q, q_t) -> WheelForces:
         """All per-wheel results for node coordinates q (displacements) and velocities q_t."""

@@ -19,6 +19,7 @@ import os
 import sys
 import tempfile
 import warnings
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,7 @@ def cache_dir() -> Path | None:
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "railhunt"
 
 
+@lru_cache(maxsize=1)
 def _code_digest() -> str:
     h = hashlib.sha256()
     for module in (_contact, _profiles):
