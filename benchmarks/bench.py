@@ -24,7 +24,6 @@ import time
 
 import exudyn as exu
 import numpy as np
-import scipy.linalg
 
 from stability.numerics import equilibrium, linear
 from stability.studies.amplitude import amplitude_curve
@@ -52,13 +51,10 @@ def median_time(func, repeat: int) -> tuple[float, object]:
 
 
 def eigen_floor(points: int) -> float:
-    """``points`` dense generalized eigenvalue solves of the vehicle's linear system (s)."""
+    """``points`` eigenvalue solves of the vehicle's linear system as the search does them (s)."""
     run = run_case({**CASE, "v_max_kmh": 160.0})
     lin = linear.linearize(run.built)
-    n = len(lin.labels)
-    I, Z = np.eye(n), np.zeros((n, n))
-    A, B = np.block([[Z, I], [-lin.K, -lin.D]]), np.block([[I, Z], [Z, lin.M]])
-    t, _ = median_time(lambda: scipy.linalg.eig(A, B, right=False), 20)
+    t, _ = median_time(lambda: linear.eigen(lin), 20)
     return points * t
 
 

@@ -2,7 +2,7 @@
 (tests/verification_cases.py) changes by less than 0.1 % when
 
 (a) the step of the contact-geometry table is halved (the ``contact_step`` model parameter),
-(b) the static solver's Newton tolerance is halved (``critical_speed(..., tolerance=)``),
+(b) the static solver's Newton tolerance is halved, or divided by 1000 (``critical_speed(..., tolerance=)``),
 (c) the finite-difference step of the linearization is halved (``critical_speed(..., epsilon=)``,
     Exudyn's relativeEpsilon, default 1e-7).
 
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import pytest
 
 from stability.numerics.critical import critical_speed
-from stability.numerics.equilibrium import KMH
+from stability.numerics.equilibrium import KMH, NEWTON_TOLERANCE
 from vehicle.builder import build
 from vehicle.model import load_model
 from verification_cases import CASES, CONTACTS, PARAMETERS
@@ -83,8 +83,9 @@ def test_default_contact_table_step(case):
     assert {e.table.inputs["step_m"] for e in built.wheel_rail.values()} == {DEFAULT_TABLE_STEP}
 
 
-def test_halving_the_static_solver_tolerance(case):
-    value = vcr(case.model(), case.track, case.around, tolerance=0.5e-9)
+@pytest.mark.parametrize("factor", [0.5, 1e-3])
+def test_tightening_the_static_solver_tolerance(case, factor):
+    value = vcr(case.model(), case.track, case.around, tolerance=factor * NEWTON_TOLERANCE)
     assert relative_change(value, case.reference) < MAX_CHANGE
 
 

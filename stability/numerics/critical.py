@@ -15,7 +15,8 @@ from vehicle.builder import BuiltVehicle
 
 from wheelrail.element import AmplitudeRangeError
 
-from stability.numerics.equilibrium import KMH, ContactRangeError, Equilibrium, EquilibriumError, solve_equilibrium
+from stability.numerics.equilibrium import (KMH, NEWTON_TOLERANCE, ContactRangeError, Equilibrium, EquilibriumError,
+                                            solve_equilibrium, start_from)
 from stability.numerics.linear import ContactLinearization, Eigen, eigen, linearize
 
 __all__ = ["STATUSES", "DEFAULT_SCAN_KMH", "MAX_SCAN_SPEEDS", "SpeedPoint", "stability_at", "CriticalSpeed",
@@ -45,10 +46,11 @@ class SpeedPoint:
         return -self.eigenvalue.real / abs(self.eigenvalue)
 
 
-def stability_at(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = 1e-9,
-                 epsilon: float | None = None) -> SpeedPoint:
-    """Equilibrium, linearization and eigen analysis at speed V (m/s) and lateral air velocity U_y."""
-    eq = solve_equilibrium(built, speed, U_y, tolerance=tolerance)
+def stability_at(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = NEWTON_TOLERANCE,
+                 epsilon: float | None = None, visited: dict | None = None) -> SpeedPoint:
+    """Equilibrium, linearization and eigen analysis at speed V (m/s) and lateral air velocity U_y
+    (visited: see solve_equilibrium)."""
+    eq = solve_equilibrium(built, speed, U_y, tolerance=tolerance, visited=visited)
     lin = linearize(built, tolerance, epsilon)
     e = eigen(lin)
     k = e.least_damped()
@@ -125,7 +127,7 @@ class CriticalSpeed:
 
 def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFAULT_SCAN_KMH[0] / KMH,
                    v_max: float = DEFAULT_SCAN_KMH[1] / KMH, step: float = DEFAULT_SCAN_KMH[2] / KMH,
-                   xtol: float = 0.005 / KMH, tolerance: float = 1e-9, epsilon: float | None = None) -> CriticalSpeed:
+                   xtol: float = 0.005 / KMH, tolerance: float = NEWTON_TOLERANCE, epsilon: float | None = None) -> CriticalSpeed:
     """Search the linear critical speed between v_min and v_max (m/s) in scan steps of ``step``
     (defaults: DEFAULT_SCAN_KMH, in km/h), refined to ``xtol`` (default 0.005 km/h, so the result is
     good to 0.01 km/h).
@@ -146,10 +148,15 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
                          f"{(v_max - v_min) * KMH / (MAX_SCAN_SPEEDS - 1):.3g} km/h")
     start = time.perf_counter()
     points: dict[float, SpeedPoint] = {}
+    visited: dict[tuple[float, float], list[float]] = {}   # every equilibrium converged on: the scan's branch
 
     def at(v: float) -> SpeedPoint:
         if v not in points:
-            points[v] = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon)
+            below = [at_ for at_ in visited if at_[1] == U_y and at_[0] <= v]
+            if below:   # continue upwards from the nearest equilibrium below, as the scan reached it
+                nearest = max(below)
+                start_from(built, nearest, visited[nearest])
+            points[v] = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon, visited=visited)
         return points[v]
 
     limit, limit_status = None, None

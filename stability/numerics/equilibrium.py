@@ -2,9 +2,10 @@
 continued in speed and wind.
 
 ``solve_equilibrium(built, speed, U_y)`` starts from the system's current initial state (the previous
-equilibrium), so that a speed scan is a continuation; if Newton fails it retries in smaller steps
-from the last converged operating point. The result carries the state of every body, the per-wheel
-forces and creepages, the suspension deflections and the global force balance.
+equilibrium, or one chosen with ``start_from``), so that a speed scan is a continuation; if Newton
+fails it retries in smaller steps from the last converged operating point, and it can record every
+equilibrium it converged on along the way (``visited``). The result carries the state of every body,
+the per-wheel forces and creepages, the suspension deflections and the global force balance.
 """
 from __future__ import annotations
 
@@ -21,11 +22,12 @@ from vehicle.preload import static_wheel_load
 from vehicle.track import body_acceleration, rotation_z
 from wheelrail.element import Column
 
-__all__ = ["KMH", "CONTINUATION_STEP", "EquilibriumError", "ContactRangeError", "Equilibrium",
-           "static_settings", "solve_equilibrium", "report", "equilibrium", "in_flange"]
+__all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "EquilibriumError", "ContactRangeError", "Equilibrium",
+           "static_settings", "solve_equilibrium", "start_from", "report", "equilibrium", "in_flange"]
 
 KMH = 3.6
 CONTINUATION_STEP = (20.0 / KMH, 5.0)  # largest step of the speed (m/s) and lateral air velocity (m/s)
+NEWTON_TOLERANCE = 1e-6   # Newton's default relative tolerance on the residual (tests/test_convergence.py: 1e-9 agrees)
 
 
 class EquilibriumError(RuntimeError):
@@ -44,7 +46,7 @@ class ContactRangeError(EquilibriumError):
     """The equilibrium leaves the tabulated wheel–rail contact (flange climb, or a table too narrow)."""
 
 
-def static_settings(tolerance: float = 1e-9) -> exu.SimulationSettings:
+def static_settings(tolerance: float = NEWTON_TOLERANCE) -> exu.SimulationSettings:
     """Static-solver settings used throughout: dense Newton, no solution file, quiet.
 
     tolerance: Newton's relative tolerance on the residual.
@@ -134,14 +136,18 @@ def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> tuple[bool
     return ok, outside
 
 
-def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = 1e-9,
-                      max_halvings: int = 4) -> Equilibrium:
+def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = NEWTON_TOLERANCE,
+                      max_halvings: int = 4, visited: dict | None = None) -> Equilibrium:
     """Equilibrium at speed V (m/s) and lateral air velocity U_y (m/s), continued from the last one.
 
-    On failure (EquilibriumError, ContactRangeError) the system keeps its previous equilibrium."""
+    visited: if given, every operating point (V, U_y) converged on along the way, the last one included
+    and also on a failed continuation, is stored into it with the system's ODE2 coordinates there
+    (for ``start_from``). On failure (EquilibriumError, ContactRangeError) the system keeps its
+    previous equilibrium."""
     saved = (built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial), built.solved_at)
     try:
-        iterations = _continue(built, speed, U_y, static_settings(tolerance), max_halvings)
+        iterations = _continue(built, speed, U_y, static_settings(tolerance), max_halvings,
+                               {} if visited is None else visited)
     except EquilibriumError:
         built.mbs.systemData.SetODE2Coordinates(saved[0], exu.ConfigurationType.Initial)
         built.solved_at = saved[1]
@@ -151,7 +157,15 @@ def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, to
     return report(built, iterations)
 
 
-def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: int) -> int:
+def start_from(built: BuiltVehicle, at: tuple[float, float], coordinates: list[float]) -> None:
+    """Make the equilibrium at operating point ``at`` (V, U_y), with ODE2 ``coordinates`` (as recorded
+    by ``solve_equilibrium(visited=…)`` on this system), the start of the next continuation."""
+    built.mbs.systemData.SetODE2Coordinates(coordinates, exu.ConfigurationType.Initial)
+    built.solved_at = at
+    built.set_operating_point(*at)
+
+
+def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: int, visited: dict) -> int:
     """Newton from the stored state to (speed, U_y) in steps of at most CONTINUATION_STEP, halving a
     step on failure; returns the Newton iterations of the last solve. The bounded steps make the
     equilibrium branch followed independent of how far apart the requested speeds are."""
@@ -174,6 +188,7 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
         ok, outside = _solve_once(built, *target, ss)
         if ok:
             done = path.pop(0)
+            visited[done] = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
             continue
         halvings += 1
         if halvings > max_halvings:

@@ -6,8 +6,11 @@ equilibrium — and keeps the free coordinates: M q̈ + D q̇ + K q = 0. The con
 the model's ContactSpec says: 'describing' (default) hands Exudyn quasi-linear contact functions
 about each wheelset's equilibrium shift y0 (WheelRailElement.quasi_linear: value at y0, first-
 harmonic gain at the amplitude A as slope), 'local' the equilibrium's table itself. Massless damper nodes make M
-singular; ``eigen`` solves the generalized problem A x = λ B x with x = (q, q̇),
-A = [[0, I], [−K, −D]], B = [[I, 0], [0, M]], and drops the infinite eigenvalues they produce.
+singular: their rows are first order, D_dm q̇_m + D_dd q̇_d + K_dm q_m + K_dd q_d = 0, so ``eigen`` solves
+them for q̇_d and takes the eigenvalues of the standard state matrix of x = (q_m, q̇_m, q_d) — the finite
+eigenvalues of the generalized problem A x = λ B x, x = (q, q̇), A = [[0, I], [−K, −D]],
+B = [[I, 0], [0, M]], in 60 % of its time. That pencil gives the eigenvectors, and the eigenvalues
+when a massless row has no damping (D_dd singular).
 """
 from __future__ import annotations
 
@@ -21,7 +24,7 @@ import scipy.optimize
 
 from vehicle.builder import BuiltVehicle
 
-from stability.numerics.equilibrium import static_settings
+from stability.numerics.equilibrium import NEWTON_TOLERANCE, static_settings
 
 __all__ = ["MIN_FREQUENCY_HZ", "MAX_FREQUENCY_HZ", "LinearSystem", "ContactLinearization",
            "contact_linearization", "Eigen", "linearize", "eigen"]
@@ -30,6 +33,7 @@ __all__ = ["MIN_FREQUENCY_HZ", "MAX_FREQUENCY_HZ", "LinearSystem", "ContactLinea
 MIN_FREQUENCY_HZ = 0.05   # below: non-oscillatory (real) modes
 MAX_FREQUENCY_HZ = 40.0   # above: wheel–rail contact modes (wheelset bounce/roll on Hertz springs, 100+ Hz)
 ZERO_EIGENVALUE = 1e-8    # |λ| below this (1/s) is a rigid-body zero eigenvalue
+SINGULAR = 1e12           # condition number above which M_mm or D_dd counts as singular (eigen)
 
 
 @dataclass
@@ -128,7 +132,7 @@ class Eigen:
         return float(real.real.max()) if real.size else -np.inf
 
 
-def linearize(built: BuiltVehicle, tolerance: float = 1e-9, epsilon: float | None = None) -> LinearSystem:
+def linearize(built: BuiltVehicle, tolerance: float = NEWTON_TOLERANCE, epsilon: float | None = None) -> LinearSystem:
     """Linear system about the equilibrium stored in the initial state of ``built``.
 
     epsilon: relative finite-difference step of the numerical Jacobians (Exudyn default 1e-7).
@@ -150,10 +154,32 @@ def linearize(built: BuiltVehicle, tolerance: float = 1e-9, epsilon: float | Non
 
 
 def eigen(lin: LinearSystem) -> Eigen:
-    """Finite eigenvalues (and, lazily, eigenvectors) of the linear system (generalized problem, see
-    module doc)."""
-    values = scipy.linalg.eig(*_pencil(lin), right=False)
-    return Eigen(values[np.isfinite(values) & (np.abs(values) < 1e12)], lin, lin.labels)
+    """Finite eigenvalues (and, lazily, eigenvectors) of the linear system (see module doc)."""
+    S = _state_matrix(lin)
+    if S is None:   # a massless row without damping (e.g. textbook terms): the generalized pencil
+        values = scipy.linalg.eig(*_pencil(lin), right=False)
+        return Eigen(values[np.isfinite(values) & (np.abs(values) < 1e12)], lin, lin.labels)
+    return Eigen(np.linalg.eigvals(S), lin, lin.labels)
+
+
+def _state_matrix(lin: LinearSystem) -> np.ndarray | None:
+    """ẋ = S x for x = (q_m, q̇_m, q_d), m the coordinates with mass and d those whose mass-matrix row
+    and column are zero (module doc); None when M_mm or D_dd is singular."""
+    zero = ~lin.M.any(axis=0) & ~lin.M.any(axis=1)
+    d, m = np.flatnonzero(zero), np.flatnonzero(~zero)
+    K, D, Mmm, Ddd = lin.K, lin.D, lin.M[np.ix_(m, m)], lin.D[np.ix_(d, d)]
+    if np.linalg.cond(Mmm) > SINGULAR or (d.size and np.linalg.cond(Ddd) > SINGULAR):
+        return None
+    nm, nd = m.size, d.size
+    # q̇_d = Q·(q_m, q̇_m, q_d) from the massless rows
+    Q = -np.linalg.solve(Ddd, np.hstack([K[np.ix_(d, m)], D[np.ix_(d, m)], K[np.ix_(d, d)]]))
+    # q̈_m = −M_mm⁻¹ (K_mm q_m + D_mm q̇_m + K_md q_d + D_md q̇_d)
+    forces = np.hstack([K[np.ix_(m, m)], D[np.ix_(m, m)], K[np.ix_(m, d)]]) + D[np.ix_(m, d)] @ Q
+    S = np.zeros((2 * nm + nd, 2 * nm + nd))
+    S[:nm, nm:2 * nm] = np.eye(nm)
+    S[nm:2 * nm] = -np.linalg.solve(Mmm, forces)
+    S[2 * nm:] = Q
+    return S
 
 
 def _pencil(lin: LinearSystem) -> tuple[np.ndarray, np.ndarray]:
