@@ -8,9 +8,11 @@ body. The user function reads ``mbs.variables['V']`` (vehicle speed, m/s) and
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from exudyn.itemInterface import ObjectGenericODE2
-from exudyn.rigidBodyUtilities import RotXYZ2G, RotXYZ2RotationMatrix
+from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
 
 from .coefficients import AeroTable
 from .loads import aero_loads_rotated, shift_moment_point
@@ -24,8 +26,8 @@ class _AeroForce:
     def __init__(self, table: AeroTable, reference: np.ndarray, ref_offset: np.ndarray,
                  follow_attitude: bool):
         self.table = table
-        self.theta0 = reference[3:6]
-        self.A0 = RotXYZ2RotationMatrix(self.theta0)  # track frame at the car body → global
+        self.theta0 = reference[3:6].tolist()
+        self.A0 = RotXYZ2RotationMatrix(reference[3:6])  # track frame at the car body → global
         self.ref_offset = ref_offset
         self.follow_attitude = follow_attitude
         self._steady_key = None  # (V, U_y) of the cached steady loads
@@ -37,16 +39,19 @@ class _AeroForce:
         except KeyError as err:
             raise ValueError(f"mbs.variables[{err.args[0]!r}] must be set (m/s) before solving "
                              "with an aerodynamic element") from None
-        theta = self.theta0 + np.asarray(q[3:6])
+        theta = [self.theta0[k] + q[3 + k] for k in range(3)]
         if self.follow_attitude:
             attitude = self.A0.T @ RotXYZ2RotationMatrix(theta)  # body → track frame
-            loads = self._global_cg_loads(V, U_y, attitude)
+            loads = self._global_cg_loads(V, U_y, attitude).tolist()
         else:
             if self._steady_key != (V, U_y):
-                self._steady = self._global_cg_loads(V, U_y, np.eye(3))
+                self._steady = self._global_cg_loads(V, U_y, np.eye(3)).tolist()
                 self._steady_key = (V, U_y)
             loads = self._steady
-        return np.concatenate([loads[:3], RotXYZ2G(theta).T @ loads[3:]])
+        # force; G(θ)ᵀ·moment with exudyn's RotXYZ2G, in float arithmetic (called at every solver step)
+        c0, s0, c1, s1 = math.cos(theta[0]), math.sin(theta[0]), math.cos(theta[1]), math.sin(theta[1])
+        m0, m1, m2 = loads[3:]
+        return [*loads[:3], m0, c0 * m1 + s0 * m2, s1 * m0 - c1 * s0 * m1 + c0 * c1 * m2]
 
     def _global_cg_loads(self, V, U_y, attitude):
         """Loads about the CG in the global frame; attitude = body axes in the track frame."""
