@@ -95,6 +95,7 @@ class BuiltVehicle:
     springs: dict[str, int]
     paper_dofs: dict[str, str] = field(default_factory=dict)  # paper DOF name → coordinate label
     solved_at: tuple[float, float] | None = None  # operating point (V, U_y) of the stored equilibrium
+    _ode2_indices: np.ndarray | None = field(default=None, init=False, repr=False)
 
     def set_operating_point(self, speed: float, lateral_air_velocity: float = 0.0) -> None:
         """Speed V (m/s, > 0) and lateral air velocity U_y (m/s, track frame) for the next solve."""
@@ -110,8 +111,12 @@ class BuiltVehicle:
         return self.mbs.variables["V"]
 
     def ode2_indices(self) -> np.ndarray:
-        """Global ODE2 indices of the free coordinates, in ``coordinates`` order."""
-        return np.array([self.mbs.GetNodeODE2Index(c.node) + c.index for c in self.coordinates])
+        """Global ODE2 indices of the free coordinates, in ``coordinates`` order (read-only; the
+        assembled system does not change them, so they are looked up once)."""
+        if self._ode2_indices is None:
+            self._ode2_indices = np.array([self.mbs.GetNodeODE2Index(c.node) + c.index for c in self.coordinates])
+            self._ode2_indices.setflags(write=False)
+        return self._ode2_indices
 
     def labels(self) -> list[str]:
         return [c.label for c in self.coordinates]

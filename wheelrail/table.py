@@ -126,7 +126,7 @@ class ContactTable:
         """Rolling-radius difference r_left − r_right (m), shape (n,)."""
         return self.r[0] - self.r[1]
 
-    @property
+    @cached_property
     def flange_onset(self) -> tuple[float | None, float | None]:
         """Flange contact onset (m): (y > 0 where the left wheel's contact angle first reaches
         FLANGE_ANGLE, y < 0 where the right wheel's does), moving away from the centre; the refined
