@@ -16,7 +16,7 @@ from vehicle.builder import BuiltVehicle
 from wheelrail.element import AmplitudeRangeError
 
 from stability.numerics.equilibrium import (KMH, NEWTON_TOLERANCE, ContactRangeError, Equilibrium, EquilibriumError,
-                                            solve_equilibrium, start_from)
+                                            continue_to, report, solve_equilibrium, start_from)
 from stability.numerics.linear import ContactLinearization, Eigen, eigen, linearize
 
 __all__ = ["STATUSES", "DEFAULT_SCAN_KMH", "MAX_SCAN_SPEEDS", "SpeedPoint", "stability_at", "CriticalSpeed",
@@ -26,15 +26,16 @@ __all__ = ["STATUSES", "DEFAULT_SCAN_KMH", "MAX_SCAN_SPEEDS", "SpeedPoint", "sta
 @dataclass
 class SpeedPoint:
     """Stability at one speed (m/s): the least-damped candidate mode, the largest real part of the real
-    (non-oscillatory) eigenvalues (``divergence`` > 0: a static instability), the whole spectrum and
-    what the contact linearization saw."""
+    (non-oscillatory) eigenvalues (``divergence`` > 0: a static instability), the whole spectrum, the
+    equilibrium (None at the speeds a search examined but does not report: CriticalSpeed.point has it)
+    and what the contact linearization saw."""
 
     speed: float
     max_real: float
     eigenvalue: complex
     divergence: float
     eigen: Eigen = field(repr=False)
-    equilibrium: Equilibrium = field(repr=False)
+    equilibrium: Equilibrium | None = field(repr=False)
     contact: ContactLinearization = field(repr=False)
 
     @property
@@ -47,10 +48,12 @@ class SpeedPoint:
 
 
 def stability_at(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = NEWTON_TOLERANCE,
-                 epsilon: float | None = None, visited: dict | None = None) -> SpeedPoint:
+                 epsilon: float | None = None, visited: dict | None = None, report_equilibrium: bool = True) -> SpeedPoint:
     """Equilibrium, linearization and eigen analysis at speed V (m/s) and lateral air velocity U_y
-    (visited: see solve_equilibrium)."""
-    eq = solve_equilibrium(built, speed, U_y, tolerance=tolerance, visited=visited)
+    (visited: see continue_to). report_equilibrium=False leaves SpeedPoint.equilibrium None, as the
+    search does at every speed but the one it reports (the report costs a third of a linearization)."""
+    iterations = continue_to(built, speed, U_y, tolerance=tolerance, visited=visited)
+    eq = report(built, iterations) if report_equilibrium else None
     lin = linearize(built, tolerance, epsilon)
     e = eigen(lin)
     k = e.least_damped()
@@ -83,8 +86,9 @@ class CriticalSpeed:
     lies above the onset; crossings: every sign change of the largest real part as (speed,
     'unstable'|'stable', refined) — the first onset refined to xtol, the others interpolated between
     evaluated speeds; point: the stability at the critical speed (at the highest speed examined
-    otherwise, at v_min when unstable there); scan: the stability at every speed examined (the scan,
-    the last converged speed below the limit, the window searches), sorted by speed.
+    otherwise, at v_min when unstable there), with its equilibrium, which the system holds when the
+    search returns; scan: the stability at every speed examined (the scan, the last converged speed
+    below the limit, the window searches), sorted by speed.
     """
 
     status: str
@@ -156,7 +160,8 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
             if below:   # continue upwards from the nearest equilibrium below, as the scan reached it
                 nearest = max(below)
                 start_from(built, nearest, visited[nearest])
-            points[v] = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon, visited=visited)
+            points[v] = stability_at(built, v, U_y, tolerance=tolerance, epsilon=epsilon, visited=visited,
+                                     report_equilibrium=False)
         return points[v]
 
     limit, limit_status = None, None
@@ -196,6 +201,9 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
         except (EquilibriumError, AmplitudeRangeError) as exc:  # keep the interpolated value, flagged as not refined
             limit = limit or (lo, f"refinement of the onset failed: {exc}")
     crossings = [c[:3] for c in crossings]
+    if point.equilibrium is None and (point.speed, U_y) in visited:   # the reported point's equilibrium
+        start_from(built, (point.speed, U_y), visited[point.speed, U_y])
+        point.equilibrium = solve_equilibrium(built, point.speed, U_y, tolerance=tolerance)
     if scan[0].max_real >= 0:
         status, first = "unstable_at_v_min", None
     elif onset is not None:

@@ -23,7 +23,7 @@ from vehicle.track import body_acceleration, rotation_z
 from wheelrail.element import Column
 
 __all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "EquilibriumError", "ContactRangeError", "Equilibrium",
-           "static_settings", "solve_equilibrium", "start_from", "report", "equilibrium", "in_flange"]
+           "static_settings", "solve_equilibrium", "continue_to", "start_from", "report", "equilibrium", "in_flange"]
 
 KMH = 3.6
 CONTINUATION_STEP = (20.0 / KMH, 5.0)  # largest step of the speed (m/s) and lateral air velocity (m/s)
@@ -138,7 +138,16 @@ def _solve_once(built: BuiltVehicle, speed: float, U_y: float, ss) -> tuple[bool
 
 def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = NEWTON_TOLERANCE,
                       max_halvings: int = 4, visited: dict | None = None) -> Equilibrium:
-    """Equilibrium at speed V (m/s) and lateral air velocity U_y (m/s), continued from the last one.
+    """Equilibrium at speed V (m/s) and lateral air velocity U_y (m/s), continued from the last one
+    (continue_to, whose options these are), and its report."""
+    return report(built, continue_to(built, speed, U_y, tolerance=tolerance, max_halvings=max_halvings,
+                                     visited=visited))
+
+
+def continue_to(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, tolerance: float = NEWTON_TOLERANCE,
+                max_halvings: int = 4, visited: dict | None = None) -> int:
+    """Continue the stored equilibrium to speed V (m/s) and lateral air velocity U_y (m/s); returns
+    Newton's iterations of the last solve.
 
     visited: if given, every operating point (V, U_y) converged on along the way, the last one included
     and also on a failed continuation, is stored into it with the system's ODE2 coordinates there
@@ -146,20 +155,18 @@ def solve_equilibrium(built: BuiltVehicle, speed: float, U_y: float = 0.0, *, to
     previous equilibrium."""
     saved = (built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial), built.solved_at)
     try:
-        iterations = _continue(built, speed, U_y, static_settings(tolerance), max_halvings,
-                               {} if visited is None else visited)
+        return _continue(built, speed, U_y, static_settings(tolerance), max_halvings, {} if visited is None else visited)
     except EquilibriumError:
         built.mbs.systemData.SetODE2Coordinates(saved[0], exu.ConfigurationType.Initial)
         built.solved_at = saved[1]
         if saved[1] is not None:
             built.set_operating_point(*saved[1])
         raise
-    return report(built, iterations)
 
 
 def start_from(built: BuiltVehicle, at: tuple[float, float], coordinates: list[float]) -> None:
     """Make the equilibrium at operating point ``at`` (V, U_y), with ODE2 ``coordinates`` (as recorded
-    by ``solve_equilibrium(visited=…)`` on this system), the start of the next continuation."""
+    by ``continue_to(visited=…)`` on this system), the start of the next continuation."""
     built.mbs.systemData.SetODE2Coordinates(coordinates, exu.ConfigurationType.Initial)
     built.solved_at = at
     built.set_operating_point(*at)
