@@ -32,18 +32,29 @@ def quadrature(y0: float, amplitude: float, breaks=(), pieces: int | None = None
     pieces, points = pieces or PIECES, points or POINTS
     s = (np.asarray(breaks, dtype=float) - y0) / amplitude
     cuts = np.arcsin(s[np.abs(s) < 1.0])
-    edges = np.unique(np.concatenate([np.linspace(-np.pi / 2, np.pi / 2, pieces + 1), cuts]))
+    edges = _edges(pieces)
+    if cuts.size:
+        edges = np.unique(np.concatenate([edges, cuts]))
     x, w = _gauss_legendre(points)
     half = 0.5 * np.diff(edges)
     theta = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * x[None, :]
-    weight = half[:, None] * w[None, :] * np.sin(theta) * (2.0 / (np.pi * amplitude))
-    return (y0 + amplitude * np.sin(theta)).ravel(), weight.ravel()
+    sin = np.sin(theta)
+    weight = half[:, None] * w[None, :] * sin * (2.0 / (np.pi * amplitude))
+    return (y0 + amplitude * sin).ravel(), weight.ravel()
 
 
 def describing_gain(f, y0: float, amplitude: float, breaks=(), pieces: int | None = None, points: int | None = None):
     """N_f(y0, A) of a vectorised f: y (n,) → (n, ...) (module doc); shape f's trailing shape."""
     y, w = quadrature(y0, amplitude, breaks, pieces, points)
     return np.tensordot(w, np.asarray(f(y)), axes=(0, 0))
+
+
+@lru_cache(maxsize=8)
+def _edges(pieces: int) -> np.ndarray:
+    """The θ sub-interval edges on [−π/2, π/2] before the breaks cut them (read-only)."""
+    edges = np.linspace(-np.pi / 2, np.pi / 2, pieces + 1)
+    edges.setflags(write=False)
+    return edges
 
 
 @lru_cache(maxsize=8)
