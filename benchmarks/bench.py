@@ -160,7 +160,7 @@ def shares() -> dict[str, float]:
     def of(module, name):
         return sum(t for key, t in cumulative.items() if key.endswith(f"{module.__name__.replace('.', '/')}.py:{name}"))
 
-    return {"equilibrium (static solver)": of(equilibrium, "solve_equilibrium") / total,
+    return {"equilibrium (static solver)": of(equilibrium, "continue_to") / total,
             "linearization (ComputeLinearizedSystem, describing gains)": of(linear, "linearize") / total,
             "eigen solve": of(linear, "eigen") / total}
 
