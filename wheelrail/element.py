@@ -12,6 +12,10 @@ wheelset. Wheel i penetrates by  p_i = −[(z − z_r) + a_i·(φ − φ_r)]·co
 contact point) and carries N_i = C_H,i·p_i^(3/2) (zero when p_i ≤ 0). C_H and the Kalker coefficients
 per unit load are tabulated against y once, so that the user function evaluates one spline and never
 searches for the contact point.
+
+Jacobian: WheelRailElement.jacobian gives ∂f/∂q and ∂f/∂q̇ analytically (the chain rule through the
+kernel's intermediates, the splines' slopes included); add_wheel_rail_element hands it to Exudyn as the
+object's jacobianUserFunction when asked (ANALYTIC_JACOBIAN), in place of Exudyn's forward differences.
 """
 from __future__ import annotations
 
@@ -34,7 +38,7 @@ from .material import Material
 from .table import SIDES
 
 __all__ = [
-    "PER_WHEEL", "POSE", "Column", "LINEARIZATIONS", "AmplitudeRangeError", "CreepOptions",
+    "PER_WHEEL", "POSE", "Column", "LINEARIZATIONS", "ANALYTIC_JACOBIAN", "AmplitudeRangeError", "CreepOptions",
     "WheelForces", "WheelRailElement", "ScalarSpline", "QuasiLinear", "add_wheel_rail_element"
 ]
 
@@ -53,6 +57,10 @@ _WHEELS = tuple((sigma, slice(int(Column[f"r_{side}"]), 2 * len(PER_WHEEL), 2))
                 for sigma, side in zip((1.0, -1.0), SIDES))
 _POSE = slice(2 * len(PER_WHEEL), len(Column))
 LINEARIZATIONS = ("describing", "local")
+#: Whether add_wheel_rail_element gives Exudyn the analytic Jacobian by default. Off: Exudyn's forward
+#: differences, which tests/test_bogie_linear.py and tests/test_textbook.py pin (their truncation, 1e-6
+#: of the contact stiffness, and a critical speed to 1e-8); on, the critical speed moves by ~2e-7.
+ANALYTIC_JACOBIAN = False
 
 
 _SPLINES: "weakref.WeakKeyDictionary[ContactTable, dict]" = weakref.WeakKeyDictionary()
@@ -108,9 +116,16 @@ class WheelForces:
     moment: np.ndarray
 
 
-# positions in the kernel's per-wheel tuples, which follow WheelForces from N on (after y)
-_PER_WHEEL_FIELDS = [f.name for f in fields(WheelForces)][1:]
+# positions in the kernel's per-wheel records, which follow WheelForces from N to penetration
+_PER_WHEEL_FIELDS = [f.name for f in fields(WheelForces)][1:-2]
 _LATERAL, _VERTICAL = _PER_WHEEL_FIELDS.index("Fy"), _PER_WHEEL_FIELDS.index("Fz")
+# what a wheel's record on the kernel's tape holds after those fields (the linear creep forces fx, fy, mz
+# before saturation), and the pose record that follows the two wheels' (WheelRailElement._kernel)
+_WHEEL_EXTRA = ("cos_d", "sin_d", "cos_t", "sin_t", "load", "f11", "f22", "f23", "f33", "fx", "fy", "mz",
+                "arm_y", "arm_z", "c_h")
+_POSE_RECORD = ("y", "inside", "g", "ca", "sa", "cb", "sb", "cc", "sc", "R00", "R10", "roll_x", "roll_y",
+                "dz", "droll", "lateral_creep", "yaw_curv", "mean_load", "m0", "m1", "M2")
+_NO_SLOPE = [0.0] * len(Column)   # the contact columns' slope where y is clamped to the table
 
 
 class WheelRailElement:
@@ -154,7 +169,14 @@ class WheelRailElement:
         self.geometry = self._scalar
         self._cos_heading, self._sin_heading = math.cos(heading), math.sin(heading)
         self._gains = {}   # the last describing gains, by (y0, A)
-        self.y_range = (table.y[0], table.y[-1])
+        self.y_range = (float(table.y[0]), float(table.y[-1]))
+        # the jacobian's T, Aᵀ and Z (WheelRailElement._chain), with their constant entries
+        self._buffers = np.zeros((3, 6, 6))
+        self._buffers[0, :2, :2] = [[c, -s], [s, c]]   # T: the force and the moment turned to global
+        self._buffers[0, 2, 2] = 1.0
+        self._buffers[0, 3, 3:5] = [c, -s]
+        self._flat = tuple(m.reshape(-1) for m in self._buffers)
+        self._chain_key = self._chain_pose = None   # the state whose A and T _buffers hold, its pose record
 
     def columns(self, t: ContactTable) -> np.ndarray:
         """Contact functions (rows, see Column) of table ``t`` on its grid: per wheel r,
@@ -224,38 +246,58 @@ class WheelRailElement:
 
     def evaluate(self, q, q_t) -> WheelForces:
         """All per-wheel results for node coordinates q (displacements) and velocities q_t."""
-        y, wheels, force, moment, _ = self._kernel(q, q_t)
-        per_wheel = [np.array(v) for v in zip(*wheels)]
+        tape = []
+        y, force, moment, _ = self._kernel(q, q_t, tape)
+        per_wheel = [np.array(v) for v in zip(*(w[:len(_PER_WHEEL_FIELDS)] for w in tape[:2]))]
         return WheelForces(y, *per_wheel, np.array(force), np.array(moment))
 
     def generalized_forces(self, q, q_t) -> list[float]:
         """Generalised forces on the node's coordinates (x, y, z, rx, ry, rz): the force in the
         global frame and G(θ)ᵀ·M for the Tait–Bryan angles θ (ω_global = G·θ̇)."""
-        return self._kernel(q, q_t)[4]
+        return self._kernel(q, q_t)[3]
 
     def wheel_loads(self, q, q_t) -> tuple[tuple[float, float], tuple[float, float]]:
         """Lateral and vertical force on each wheel (left, right) in the wheelset's track frame (N),
         as floats: what a time integration records at every step (``evaluate`` costs 4× more)."""
-        wheels = self._kernel(q, q_t)[1]
-        return tuple(wheels[k][_LATERAL] for k in (0, 1)), tuple(wheels[k][_VERTICAL] for k in (0, 1))
+        tape = []
+        self._kernel(q, q_t, tape)
+        return tuple(tape[k][_LATERAL] for k in (0, 1)), tuple(tape[k][_VERTICAL] for k in (0, 1))
 
-    def _kernel(self, q, q_t):
+    def jacobian(self, q, q_t) -> tuple[np.ndarray, np.ndarray]:
+        """(∂f/∂q, ∂f/∂q̇) of ``generalized_forces`` (6 × 6 each, row: force, column: coordinate),
+        by the chain rule through the kernel's intermediates (``_chain``), for every branch the kernel
+        takes: the derivative of a clamped y (outside ``y_range``) is 0, of an unloaded wheel's normal
+        load 0, of the SHE factor the one of the branch taken."""
+        return tuple(self._chain(q, q_t, ((1.0, 0.0), (0.0, 1.0))))
+
+    def exudyn_jacobian(self, q, q_t, factor_q: float, factor_v: float) -> np.ndarray:
+        """What Exudyn's ObjectGenericODE2.jacobianUserFunction returns: factor_q·∂LHS/∂q +
+        factor_v·∂LHS/∂q̇ with LHS = −generalized_forces (the force user function's value stands on the
+        right-hand side)."""
+        return self._chain(q, q_t, ((-factor_q, -factor_v),))[0]
+
+    def _kernel(self, q, q_t, tape: list | None = None):
         """The element in float arithmetic (2-element numpy arrays cost ~10× more in overhead than the
-        arithmetic): (y, per-wheel tuples in WheelForces order, force and moment in the wheelset's
-        track frame, generalised forces)."""
+        arithmetic): (y, force and moment in the wheelset's track frame, generalised forces).
+
+        tape: a list to which the kernel appends what ``evaluate``, ``wheel_loads`` and ``jacobian``
+        read: a record of each wheel (the WheelForces fields from N on, then _WHEEL_EXTRA), then one of
+        the pose (_POSE_RECORD). The generalised forces alone build neither."""
         V, kappa, r0 = self.variables["V"], self.curvature, self.table.r0
         ch, sh = self._cos_heading, self._sin_heading
         y = -sh * q[0] + ch * q[1]
         y_t = -sh * q_t[0] + ch * q_t[1]
         lo, hi = self.y_range
-        if not lo <= y <= hi:
+        inside = lo <= y <= hi
+        if not inside:
             self.out_of_range = y
             y = min(max(y, lo), hi)
         ca, sa, cb, sb = math.cos(q[3]), math.sin(q[3]), math.cos(q[4]), math.sin(q[4])
         cc, sc = math.cos(self.heading + q[5]), math.sin(self.heading + q[5])
         # R = Rx(θ1)·Ry(θ2)·Rz(θ3) seen from the track frame (a turn by −heading about z)
         R00, R10 = cb * cc, ca * sc + sa * sb * cc
-        roll = math.atan2(sa * cc + ca * sb * sc, ca * cb)
+        roll_y, roll_x = sa * cc + ca * sb * sc, ca * cb
+        roll = math.atan2(roll_y, roll_x)
         yaw = math.atan2(-sh * R00 + ch * R10, ch * R00 + sh * R10)
         w0, w1, w2 = q_t[3] + sb * q_t[5], ca * q_t[4] - sa * cb * q_t[5], sa * q_t[4] + ca * cb * q_t[5]
         roll_rate, yaw_rate = ch * w0 + sh * w1, w2
@@ -263,29 +305,29 @@ class WheelRailElement:
         roll_r, z_r = g[_POSE]
         yaw_curv = kappa + yaw_rate / V
         lateral_creep = (y_t + self._roll_creep_arm * roll_rate) / V - yaw
-        creep, plane_creep = self.creep, self._plane_creep
+        creep, plane_creep, kalker = self.creep, self._plane_creep, self.creep.kind == "kalker"
         dz, droll = q[2] - z_r, roll - roll_r
         mean_load = self._mean_normal_load(g, dz, droll) if self._mean_load else None
-        wheels, F0, F1, F2, M0, M1, M2 = [], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        F0, F1, F2, M0, M1, M2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         for sigma, columns in _WHEELS:
             r, delta, arm_y, arm_z, c_h, k11, k22, k23, k33 = g[columns]
             cos_d, sin_d = math.cos(delta), math.sin(delta)
             penetration = -(dz + arm_y * droll) * cos_d      # _normal_load, inlined: the hot path
             N = c_h * penetration**1.5 if penetration > 0.0 else 0.0
-            if creep.kind == "kalker":
+            if kalker:
                 load = N ** (1.0 / 3.0)
                 f11, f22, f23, f33 = k11 * load * load, k22 * load * load, k23 * N, k33 * N * load
             else:
-                f11, f22, f23, f33 = creep.f11, creep.f22, 0.0, 0.0
+                load, f11, f22, f23, f33 = 0.0, creep.f11, creep.f22, 0.0, 0.0
             xi_x = (r0 - r) / r0 - sigma * abs(arm_y) * yaw_curv
             cos_t, sin_t = (1.0, 0.0) if plane_creep else (cos_d, sin_d)   # the lateral creep's direction
             xi_y = lateral_creep * cos_t
             xi_sp = yaw_curv * cos_d - sigma * sin_d / r0
-            Fx, Fy, Mz = -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
+            Fx, Fy, Mz = fx, fy, mz = -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
             eps = 1.0
             if creep.saturation:
-                eps = she_factor(math.hypot(Fx, Fy), N, creep.mu)
-                Fx, Fy, Mz = eps * Fx, eps * Fy, eps * Mz
+                eps = she_factor(math.hypot(fx, fy), N, creep.mu)
+                Fx, Fy, Mz = eps * fx, eps * fy, eps * mz
             # contact normal n = (0, −σ sin δ, cos δ) and lateral tangent t = (0, cos δ, σ sin δ)
             lateral = Fy * cos_t - sigma * (N if mean_load is None else mean_load) * sin_d
             vertical = sigma * Fy * sin_t + N * cos_d
@@ -293,14 +335,181 @@ class WheelRailElement:
             M0 += arm_y * vertical - arm_z * lateral
             M1 += arm_z * Fx - sigma * Mz * sin_d
             M2 += -arm_y * Fx + Mz * cos_d
-            wheels.append((N, Fx, Fy, lateral, vertical, Mz, xi_x, xi_y, xi_sp, delta, r, eps, penetration))
+            if tape is not None:
+                tape.append((N, Fx, Fy, lateral, vertical, Mz, xi_x, xi_y, xi_sp, delta, r, eps, penetration,
+                             cos_d, sin_d, cos_t, sin_t, load, f11, f22, f23, f33, fx, fy, mz, arm_y, arm_z, c_h))
         gyro = self.spin_inertia * V / r0
         M0 += gyro * (yaw_rate + V * kappa)
         M2 -= gyro * roll_rate
         m0, m1 = ch * M0 - sh * M1, sh * M0 + ch * M1     # moment in the global frame
         generalized = [ch * F0 - sh * F1, sh * F0 + ch * F1, F2,
                        m0, ca * m1 + sa * M2, sb * m0 - sa * cb * m1 + ca * cb * M2]
-        return y, wheels, (F0, F1, F2), (M0, M1, M2), generalized
+        if tape is not None:
+            tape.append((y, inside, g, ca, sa, cb, sb, cc, sc, R00, R10, roll_x, roll_y, dz, droll,
+                         lateral_creep, yaw_curv, mean_load, m0, m1, M2))
+        return y, (F0, F1, F2), (M0, M1, M2), generalized
+
+    def _partials(self, q, q_t):
+        """Fill A = ∂FM/∂Z (as Aᵀ) and T = ∂f/∂FM of ``_chain`` into ``_buffers``; returns the kernel's
+        pose record. Each wheel's FM depend on its penetration p (whose dz and droll slopes are −cos δ
+        and −a_y·cos δ), on y at constant p, on ℓ and on ω."""
+        tape = []
+        self._kernel(q, q_t, tape)
+        y, inside, _, ca, sa, cb, sb, *_, dz, droll, ell, omega, mean_load, _, _, _ = tape[2]
+        V, r0, creep = self.variables["V"], self.table.r0, self.creep
+        ch, sh = self._cos_heading, self._sin_heading
+        kalker, saturation, mu, plane_creep = creep.kind == "kalker", creep.saturation, creep.mu, self._plane_creep
+        dg = self.geometry.slope(y) if inside else _NO_SLOPE
+        droll_r, dz_r = dg[_POSE]
+        parts, mean_slope, mean_rows = [], [0.0, 0.0, 0.0], [0.0, 0.0]
+        for (sigma, columns), wheel in zip(_WHEELS, tape):
+            (N, Fx, Fy, lateral, vertical, Mz, xi_x, xi_y, xi_sp, _, _, eps, p,
+             cos_d, sin_d, cos_t, sin_t, load, f11, f22, f23, f33, fx, fy, mz, arm_y, arm_z, c_h) = wheel
+            dr, ddelta, darm_y, darm_z, dc_h, dk11, dk22, dk23, dk33 = dg[columns]
+            dcos, dsin = -sin_d * ddelta, cos_d * ddelta
+            dcos_t, dsin_t = (0.0, 0.0) if plane_creep else (dcos, dsin)
+            # partials: _y in y at constant p, _p in p, _l in ℓ, _w in ω
+            p_y = (dz_r + arm_y * droll_r - darm_y * droll) * cos_d - (dz + arm_y * droll) * dcos
+            N_y = N_p = f11_y = f11_p = f22_y = f22_p = f23_y = f23_p = f33_y = f33_p = 0.0
+            if N > 0.0:
+                # N = c_h·p^1.5; Kalker: f11, f22 ∝ c_h^(2/3)·p, f23 ∝ c_h·p^1.5, f33 ∝ c_h^(4/3)·p²
+                rel = dc_h / c_h
+                N_y, N_p = N * rel, 1.5 * N / p
+                if kalker:
+                    L2 = load * load
+                    f11_y, f11_p = dk11 * L2 + f11 * rel * (2.0 / 3.0), f11 / p
+                    f22_y, f22_p = dk22 * L2 + f22 * rel * (2.0 / 3.0), f22 / p
+                    f23_y, f23_p = dk23 * N + f23 * rel, 1.5 * f23 / p
+                    f33_y, f33_p = dk33 * N * load + f33 * rel * (4.0 / 3.0), 2.0 * f33 / p
+            # creepages ξx, ξy = ℓ·cos τ, ξsp, and the linear creep forces fx, fy, mz
+            xix_y = -dr / r0 - sigma * (darm_y if arm_y >= 0.0 else -darm_y) * omega
+            xix_w = -sigma * abs(arm_y)
+            xiy_y = ell * dcos_t
+            xisp_y = omega * dcos - sigma * dsin / r0
+            fx_y, fx_p, fx_w = -(f11_y * xi_x + f11 * xix_y), -f11_p * xi_x, -f11 * xix_w
+            fy_y = -(f22_y * xi_y + f22 * xiy_y + f23_y * xi_sp + f23 * xisp_y)
+            fy_p, fy_l, fy_w = -(f22_p * xi_y + f23_p * xi_sp), -f22 * cos_t, -f23 * cos_d
+            mz_y = f23_y * xi_y + f23 * xiy_y - f33_y * xi_sp - f33 * xisp_y
+            mz_p, mz_l, mz_w = f23_p * xi_y - f33_p * xi_sp, f23 * cos_t, -f33 * cos_d
+            # the SHE factor eps(β), β = F/(μN): 1 − β/3 + β²/27 for β ≤ 3 (she_factor's branch at 3),
+            # 1/β beyond (its slope is continuous there); 0 unloaded; at F = 0 (the kink of eps, where
+            # eps·F is smooth) its slope counts 0
+            e_y = e_p = e_l = e_w = 0.0
+            if saturation and N > 0.0:
+                F = math.hypot(fx, fy)
+                if F > 0.0:
+                    beta = F / (mu * N)
+                    slope = -1.0 / 3.0 + beta * (2.0 / 27.0) if beta <= 3.0 else -1.0 / (beta * beta)
+                    a, b = slope / (mu * N * F), -slope * beta / N
+                    e_y = a * (fx * fx_y + fy * fy_y) + b * N_y
+                    e_p = a * (fx * fx_p + fy * fy_p) + b * N_p
+                    e_l = a * fy * fy_l
+                    e_w = a * (fx * fx_w + fy * fy_w)
+            Fx_y, Fx_p, Fx_l, Fx_w = eps * fx_y + fx * e_y, eps * fx_p + fx * e_p, fx * e_l, eps * fx_w + fx * e_w
+            Fy_y, Fy_p = eps * fy_y + fy * e_y, eps * fy_p + fy * e_p
+            Fy_l, Fy_w = eps * fy_l + fy * e_l, eps * fy_w + fy * e_w
+            Mz_y, Mz_p = eps * mz_y + mz * e_y, eps * mz_p + mz * e_p
+            Mz_l, Mz_w = eps * mz_l + mz * e_l, eps * mz_w + mz * e_w
+            # the wheel's lateral and vertical force and its moments about the wheelset centre
+            if mean_load is None:
+                lat_y = Fy_y * cos_t + Fy * dcos_t - sigma * (N_y * sin_d + N * dsin)
+                lat_p = Fy_p * cos_t - sigma * N_p * sin_d
+            else:   # the mean load's slopes go in after the loop
+                lat_y = Fy_y * cos_t + Fy * dcos_t - sigma * mean_load * dsin
+                lat_p = Fy_p * cos_t
+                mean_slope[0] += 0.5 * (N_y + N_p * p_y)
+                mean_slope[1] -= 0.5 * N_p * cos_d
+                mean_slope[2] -= 0.5 * N_p * arm_y * cos_d
+                mean_rows[0] -= sigma * sin_d
+                mean_rows[1] += arm_z * sigma * sin_d
+            lat_l, lat_w = Fy_l * cos_t, Fy_w * cos_t
+            ver_y = sigma * (Fy_y * sin_t + Fy * dsin_t) + N_y * cos_d + N * dcos
+            ver_p, ver_l, ver_w = sigma * Fy_p * sin_t + N_p * cos_d, sigma * Fy_l * sin_t, sigma * Fy_w * sin_t
+            ss, sc_ = sigma * sin_d, cos_d
+            M0_y = arm_y * ver_y - arm_z * lat_y + darm_y * vertical - darm_z * lateral
+            M1_y = arm_z * Fx_y - ss * Mz_y + darm_z * Fx - sigma * Mz * dsin
+            M2_y = -arm_y * Fx_y + sc_ * Mz_y - darm_y * Fx + Mz * dcos
+            M0_p, M1_p, M2_p = arm_y * ver_p - arm_z * lat_p, arm_z * Fx_p - ss * Mz_p, -arm_y * Fx_p + sc_ * Mz_p
+            # ∂FM/∂Z by Z (y, dz, droll, ℓ, ω), each (F0, F1, F2, M0, M1, M2): p moves with y, dz, droll
+            p_z, p_r = -cos_d, -arm_y * cos_d
+            parts.append([
+                Fx_y + Fx_p * p_y, lat_y + lat_p * p_y, ver_y + ver_p * p_y,
+                M0_y + M0_p * p_y, M1_y + M1_p * p_y, M2_y + M2_p * p_y,
+                Fx_p * p_z, lat_p * p_z, ver_p * p_z, M0_p * p_z, M1_p * p_z, M2_p * p_z,
+                Fx_p * p_r, lat_p * p_r, ver_p * p_r, M0_p * p_r, M1_p * p_r, M2_p * p_r,
+                Fx_l, lat_l, ver_l,
+                arm_y * ver_l - arm_z * lat_l, arm_z * Fx_l - ss * Mz_l, -arm_y * Fx_l + sc_ * Mz_l,
+                Fx_w, lat_w, ver_w,
+                arm_y * ver_w - arm_z * lat_w, arm_z * Fx_w - ss * Mz_w, -arm_y * Fx_w + sc_ * Mz_w])
+        gyro = self.spin_inertia * V / r0
+        if mean_load is not None:   # N̄ in the lateral forces and their moments (F1, M0)
+            for z in range(3):
+                parts[0][6 * z + 1] += mean_rows[0] * mean_slope[z]
+                parts[0][6 * z + 3] += mean_rows[1] * mean_slope[z]
+        parts[0][4 * 6 + 3] += gyro * V
+        T, At, _ = self._flat   # flat views of _buffers: entry (i, j) at 6·i + j
+        At[:] = [x + w for x, w in zip(*parts)] + [0.0, 0.0, 0.0, 0.0, 0.0, -gyro]  # row φ̇: the gyroscopic M2
+        # T: the generalised moment G(θ)ᵀ·M of the global moment (the heading's turn is preset)
+        T[6 * 4 + 3], T[6 * 4 + 4], T[6 * 4 + 5] = ca * sh, ca * ch, sa
+        T[6 * 5 + 3], T[6 * 5 + 4], T[6 * 5 + 5] = sb * ch - sa * cb * sh, -sb * sh - sa * cb * ch, ca * cb
+        return tape[2]
+
+    def _chain(self, q, q_t, factors) -> list[np.ndarray]:
+        """fq·∂f/∂q + fv·∂f/∂q̇ of ``generalized_forces`` (numpy, 6 × 6) for each (fq, fv) of
+        ``factors``, as T·A·Z (+ fq·E).
+
+        The kernel's forces and moments FM = (F, M) in the track frame depend on q, q̇ only through
+        Z = (y, dz, droll, lateral creepage ℓ, yaw curvature ω = κ + ψ̇/V, roll rate φ̇). A = ∂FM/∂Z
+        and T = ∂f/∂FM, the turn into the generalised forces, come from ``_partials``; here Z = fq·∂Z/∂q
+        + fv·∂Z/∂q̇ and E, the explicit dependence of G(θ)ᵀ·M on the angles θ1, θ2. T, Aᵀ and Z are
+        filled into preallocated arrays (``_buffers``); A and T stay there for a call at the same state
+        (the linearization asks for K and then for D)."""
+        key = (tuple(q), tuple(q_t), self.variables["V"], self.geometry)
+        if key != self._chain_key:
+            self._chain_key = None
+            self._chain_pose = self._partials(q, q_t)
+            self._chain_key = key
+        _, inside, _, ca, sa, cb, sb, cc, sc, R00, R10, roll_x, roll_y, *_, m0, m1, M2 = self._chain_pose
+        V, ch, sh = self.variables["V"], self._cos_heading, self._sin_heading
+        T, At, Z = self._flat   # flat views of _buffers: entry (i, j) at 6·i + j
+        # Z = fq·∂Z/∂q + fv·∂Z/∂q̇ (its zeros are preset): roll = atan2(roll_y, roll_x) and yaw = atan2(R10,
+        # R00) − heading in θ1, θ2, θ3; the roll rate ch·w0 + sh·w1 and the yaw rate w2 (the kernel's w) in
+        # θ1, θ2 and θ̇; ℓ = (ẏ + arm·φ̇)/V − ψ; a clamped y does not move
+        qt4, qt5 = q_t[4], q_t[5]
+        rr_3, rr_4, rr_5 = ch, sh * ca, ch * sb - sh * sa * cb
+        arm = self._roll_creep_arm / V
+        out = []
+        for fq, fv in factors:
+            Z[6 * 0 + 0], Z[6 * 0 + 1] = (-fq * sh, fq * ch) if inside else (0.0, 0.0)
+            Z[6 * 1 + 2] = fq
+            Z[6 * 3 + 0], Z[6 * 3 + 1] = -fv * sh / V, fv * ch / V
+            if fq != 0.0:
+                s = fq / (roll_x * roll_x + roll_y * roll_y)
+                Z[6 * 2 + 3] = s * (roll_x * (ca * cc - sa * sb * sc) + roll_y * sa * cb)
+                Z[6 * 2 + 4] = s * (roll_x * ca * cb * sc + roll_y * ca * sb)
+                Z[6 * 2 + 5] = s * roll_x * (ca * sb * cc - sa * sc)
+                s = fq / (R00 * R00 + R10 * R10)
+                yaw_a = s * R00 * (ca * sb * cc - sa * sc)
+                yaw_b = s * (R00 * sa * cb * cc + R10 * sb * cc)
+                yaw_c = s * (R00 * (ca * cc - sa * sb * sc) + R10 * cb * sc)
+                rr_a, rr_b = -fq * sh * (sa * qt4 + ca * cb * qt5), fq * (ch * cb + sh * sa * sb) * qt5
+                yr_a, yr_b = fq * (ca * qt4 - sa * cb * qt5) / V, -fq * ca * sb * qt5 / V
+            else:
+                Z[6 * 2 + 3] = Z[6 * 2 + 4] = Z[6 * 2 + 5] = 0.0
+                yaw_a = yaw_b = yaw_c = rr_a = rr_b = yr_a = yr_b = 0.0
+            Z[6 * 3 + 3] = arm * (rr_a + fv * rr_3) - yaw_a
+            Z[6 * 3 + 4] = arm * (rr_b + fv * rr_4) - yaw_b
+            Z[6 * 3 + 5] = arm * fv * rr_5 - yaw_c
+            Z[6 * 4 + 3], Z[6 * 4 + 4], Z[6 * 4 + 5] = yr_a, yr_b + fv * sa / V, fv * ca * cb / V
+            Z[6 * 5 + 3], Z[6 * 5 + 4], Z[6 * 5 + 5] = rr_a + fv * rr_3, rr_b + fv * rr_4, fv * rr_5
+            T_, At_, Z_ = self._buffers
+            J = np.dot(T_, np.dot(At_.T, Z_))
+            if fq != 0.0:   # the explicit dependence of G(θ)ᵀ·M on θ1, θ2
+                J[4, 3] += fq * (-sa * m1 + ca * M2)
+                J[5, 3] += fq * (-ca * cb * m1 - sa * cb * M2)
+                J[5, 4] += fq * (cb * m0 + sa * sb * m1 - ca * sb * M2)
+            out.append(J)
+        return out
 
     def _mean_normal_load(self, g, dz: float, droll: float) -> float:
         """Mean normal load N̄ (N) of the two wheels for the contact columns g and the wheelset's height
@@ -321,34 +530,73 @@ def _normal_load(dz: float, droll: float, arm_y: float, c_h: float, cos_d: float
 
 class ScalarSpline:
     """A PPoly of the contact columns evaluated at one y (m) as a list of floats (a few µs, where the
-    PPoly's own call costs ~30 µs); right-continuous at breakpoints like the PPoly."""
+    PPoly's own call costs ~30 µs); right-continuous at breakpoints like the PPoly. ``slope(y)``: the
+    derivatives d/dy of the columns, on the same piece."""
 
     def __init__(self, spline):
         self.x = spline.x.tolist()
         self.coefficients = np.ascontiguousarray(np.moveaxis(spline.c, 0, -1))   # (pieces, columns, 4)
         self.last = len(self.x) - 2
+        self._powers = np.ones(4)        # (d³, d², d, 1), filled in place by each call
+        self._slopes = np.zeros(4)       # their derivatives (3d², 2d, 1, 0)
+        self._slopes[2] = 1.0
+
+    def _piece(self, y: float) -> tuple[int, float]:
+        i = bisect.bisect_right(self.x, y) - 1
+        if i < 0:
+            i = 0
+        elif i > self.last:
+            i = self.last
+        return i, y - self.x[i]
 
     def __call__(self, y: float) -> list[float]:
-        i = min(max(bisect.bisect_right(self.x, y) - 1, 0), self.last)
+        i = bisect.bisect_right(self.x, y) - 1    # _piece, inlined: the kernel's hot path
+        if i < 0:
+            i = 0
+        elif i > self.last:
+            i = self.last
         d = y - self.x[i]
-        return (self.coefficients[i] @ (d * d * d, d * d, d, 1.0)).tolist()
+        v = self._powers
+        v[0], v[1], v[2] = d * d * d, d * d, d
+        return np.dot(self.coefficients[i], v).tolist()
+
+    def slope(self, y: float) -> list[float]:
+        i, d = self._piece(y)
+        v = self._slopes
+        v[0], v[1] = 3.0 * d * d, 2.0 * d
+        return np.dot(self.coefficients[i], v).tolist()
 
 
 class QuasiLinear:
-    """The affine contact columns value + gain·(y − y0) (lists of floats, like ScalarSpline)."""
+    """The affine contact columns value + gain·(y − y0) (lists of floats, like ScalarSpline); its
+    ``slope`` is the gain."""
 
     def __init__(self, value, gain, y0: float):
         self.value, self.gain, self.y0 = np.asarray(value), np.asarray(gain), y0
+        self._slope = self.gain.tolist()
 
     def __call__(self, y: float) -> list[float]:
         return (self.value + self.gain * (y - self.y0)).tolist()
 
+    def slope(self, y: float) -> list[float]:
+        return self._slope
 
-def add_wheel_rail_element(mbs, node: int, element: WheelRailElement) -> int:
-    """Add ``element`` as an ObjectGenericODE2 on the wheelset node; returns the object number."""
+
+def add_wheel_rail_element(mbs, node: int, element: WheelRailElement,
+                           analytic_jacobian: bool | None = None) -> int:
+    """Add ``element`` as an ObjectGenericODE2 on the wheelset node; returns the object number.
+
+    analytic_jacobian: give Exudyn the element's Jacobian (WheelRailElement.exudyn_jacobian) for the
+    static solver, the linearization and the implicit time integration, in place of its forward
+    differences (numericalDifferentiation.forODE2 = True still forces those); None: ANALYTIC_JACOBIAN.
+    """
 
     def force(mbs_, t, item, q, q_t):
         return element.generalized_forces(q, q_t)
 
+    def jacobian(mbs_, t, item, q, q_t, factor_q, factor_v):
+        return element.exudyn_jacobian(q, q_t, factor_q, factor_v)
+
+    use = ANALYTIC_JACOBIAN if analytic_jacobian is None else analytic_jacobian
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=[node], massMatrix=np.zeros((6, 6)),
-                                           forceUserFunction=force))
+                                           forceUserFunction=force, jacobianUserFunction=jacobian if use else 0))
