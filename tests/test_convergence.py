@@ -4,7 +4,8 @@
 (a) the step of the contact-geometry table is halved (the ``contact_step`` model parameter),
 (b) the static solver's Newton tolerance is halved, or divided by 1000 (``critical_speed(..., tolerance=)``),
 (c) the finite-difference step of the linearization is halved (``critical_speed(..., epsilon=)``,
-    Exudyn's relativeEpsilon, default 1e-7).
+    Exudyn's relativeEpsilon, default 1e-7: it reaches the aerodynamic element; the wheel–rail element
+    has an exact Jacobian, tests/test_element_jacobian.py).
 
 For the cone the table is linear in y, so its splines are exact at any step and (a) only guards the
 plumbing; it is a real convergence test with the profile contact.

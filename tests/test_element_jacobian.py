@@ -1,5 +1,6 @@
 """The wheel–rail element's analytic Jacobian (WheelRailElement.jacobian, exudyn_jacobian) and its use
-by Exudyn (add_wheel_rail_element(analytic_jacobian=True), wheelrail.element.ANALYTIC_JACOBIAN).
+by Exudyn (add_wheel_rail_element registers it as the jacobianUserFunction; ``without_jacobian`` below
+takes it away again, so that Exudyn differentiates the element by forward differences).
 
 1. ∂f/∂q and ∂f/∂q̇ equal central differences of ``generalized_forces`` in every branch of the kernel:
    the profiles (S1002/UIC60) at a curving equilibrium with wind and off it, the cone, the quasi-linear
@@ -34,6 +35,7 @@ from exudyn.itemInterface import NodeRigidBodyRxyz
 import wheelrail.element as element_module
 from stability.numerics.critical import stability_at
 from stability.numerics.equilibrium import solve_equilibrium, static_settings
+import stability.studies.cases as cases_module
 from stability.studies.cases import resolve_case, run_case
 from vehicle.builder import build
 from wheelrail.element import Column, add_wheel_rail_element
@@ -45,16 +47,26 @@ RELATIVE, ROUNDING = 1e-6, 64    # tolerance of an entry: of itself, ulps of the
 LINEAR_TOLERANCE = 1e-5   # of max|X| for M, K, D: Exudyn's forward-difference truncation is 5e-6 of K
 
 
+def without_jacobian(built):
+    """``built`` with the wheel–rail elements' Jacobian user functions removed: Exudyn's forward
+    differences instead (before the first solve: Assemble resets the initial state)."""
+    mbs = built.mbs
+    for i in range(mbs.systemData.NumberOfObjects()):
+        item = mbs.GetObject(i)
+        if item["objectType"] == "GenericODE2" and item["jacobianUserFunction"]:
+            mbs.SetObjectParameter(i, "jacobianUserFunction", 0)
+    mbs.Assemble()
+    return built
+
+
 @functools.lru_cache(maxsize=None)
-def vehicle(options: tuple = (), analytic: bool = False):
-    """(resolved case, built vehicle) at its equilibrium at SPEED; analytic: with the analytic Jacobian."""
+def vehicle(options: tuple = (), analytic: bool = True):
+    """(resolved case, built vehicle) at its equilibrium at SPEED; analytic: with the analytic Jacobian
+    (else without_jacobian)."""
     r = resolve_case({**CASE, **dict(options)})
-    saved = element_module.ANALYTIC_JACOBIAN
-    element_module.ANALYTIC_JACOBIAN = analytic
-    try:
-        built = build(r.model.spec, r.track)
-    finally:
-        element_module.ANALYTIC_JACOBIAN = saved
+    built = build(r.model.spec, r.track)
+    if not analytic:
+        without_jacobian(built)
     solve_equilibrium(built, SPEED, r.U_y)
     return r, built
 
@@ -298,7 +310,9 @@ def test_exudyn_uses_the_element_jacobian():
         mbs = SC.AddSystem()
         node = mbs.AddNode(NodeRigidBodyRxyz(referenceCoordinates=list(reference), initialCoordinates=list(q),
                                              initialVelocities=list(q_t)))
-        add_wheel_rail_element(mbs, node, element, analytic_jacobian=analytic)
+        item = add_wheel_rail_element(mbs, node, element)
+        if not analytic:
+            mbs.SetObjectParameter(item, "jacobianUserFunction", 0)
         mbs.Assemble()
         _, K[analytic], D[analytic] = map(np.asarray, mbs.ComputeLinearizedSystem(static_settings()))
     Jq, Jv = element.jacobian(list(q), list(q_t))
@@ -332,14 +346,14 @@ def test_critical_speed_with_the_analytic_jacobian(monkeypatch):
     Jacobian is the one with forward differences to 1e-5 (the pins allow 5e-4), and a speed point's
     least-damped eigenvalue agrees to 1e-5."""
     case = {**CASE, "v_min_kmh": 150.0, "v_max_kmh": 600.0, "step_kmh": 20.0}
+    analytic = run_case(case).result.critical_speed
+    monkeypatch.setattr(cases_module, "build", lambda spec, track: without_jacobian(build(spec, track)))
     numeric = run_case(case).result.critical_speed
-    monkeypatch.setattr(element_module, "ANALYTIC_JACOBIAN", True)
-    run = run_case(case)
-    assert run.result.critical_speed == pytest.approx(numeric, rel=1e-5)
+    assert analytic != numeric   # the two really ran differently (forward differences are not exact)
+    assert analytic == pytest.approx(numeric, rel=1e-5)
     r = resolve_case(CASE)
     points = {}
-    for analytic in (False, True):
-        monkeypatch.setattr(element_module, "ANALYTIC_JACOBIAN", analytic)
+    for jacobian in (False, True):
         built = build(r.model.spec, r.track)
-        points[analytic] = stability_at(built, SPEED, r.U_y).eigenvalue
+        points[jacobian] = stability_at(built if jacobian else without_jacobian(built), SPEED, r.U_y).eigenvalue
     assert points[True] == pytest.approx(points[False], rel=1e-5)

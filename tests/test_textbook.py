@@ -257,12 +257,13 @@ def test_each_term_alone_moves_the_critical_speed(term):
 
 def test_textbook_false_changes_nothing():
     """The default (false) is no term removed, and the cone vehicle's critical speed is the one it had
-    before the switch existed (commit 0a892ee: 1263.025785 km/h), to the rounding of the eigenvalues
-    (the standard eigenproblem that replaced the generalized one moved it by 4e-9)."""
+    before the switch existed (commit 0a892ee: 1263.025785 km/h), to what the numerics changed since:
+    the element's exact Jacobian in place of Exudyn's forward differences moved it by +1.9e-7, the
+    standard eigenproblem in place of the generalized one by 4e-9."""
     default = load_model("paper_vehicle", CONE)
     assert default.parameters["textbook"] == "false" and default.spec.contact.textbook == ()
     assert default.spec == load_model("paper_vehicle", {**CONE, "textbook": "false"}).spec
-    assert cone_critical_speed("false") == pytest.approx(1263.025785, rel=1e-8)
+    assert cone_critical_speed("false") == pytest.approx(1263.025785, rel=5e-7)
     assert load_model("paper_vehicle", {**CONE, "textbook": "true"}).spec.contact.textbook == tuple(TEXTBOOK_TERMS)
 
 

@@ -15,7 +15,8 @@ searches for the contact point.
 
 Jacobian: WheelRailElement.jacobian gives ∂f/∂q and ∂f/∂q̇ analytically (the chain rule through the
 kernel's intermediates, the splines' slopes included); add_wheel_rail_element hands it to Exudyn as the
-object's jacobianUserFunction when asked (ANALYTIC_JACOBIAN), in place of Exudyn's forward differences.
+object's jacobianUserFunction, in place of Exudyn's forward differences (numericalDifferentiation.forODE2
+= True still forces those).
 """
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ from .material import Material
 from .table import SIDES
 
 __all__ = [
-    "PER_WHEEL", "POSE", "Column", "LINEARIZATIONS", "ANALYTIC_JACOBIAN", "AmplitudeRangeError", "CreepOptions",
+    "PER_WHEEL", "POSE", "Column", "LINEARIZATIONS", "AmplitudeRangeError", "CreepOptions",
     "WheelForces", "WheelRailElement", "ScalarSpline", "QuasiLinear", "add_wheel_rail_element"
 ]
 
@@ -57,10 +58,6 @@ _WHEELS = tuple((sigma, slice(int(Column[f"r_{side}"]), 2 * len(PER_WHEEL), 2))
                 for sigma, side in zip((1.0, -1.0), SIDES))
 _POSE = slice(2 * len(PER_WHEEL), len(Column))
 LINEARIZATIONS = ("describing", "local")
-#: Whether add_wheel_rail_element gives Exudyn the analytic Jacobian by default. Off: Exudyn's forward
-#: differences, which tests/test_bogie_linear.py and tests/test_textbook.py pin (their truncation, 1e-6
-#: of the contact stiffness, and a critical speed to 1e-8); on, the critical speed moves by ~2e-7.
-ANALYTIC_JACOBIAN = False
 
 
 _SPLINES: "weakref.WeakKeyDictionary[ContactTable, dict]" = weakref.WeakKeyDictionary()
@@ -582,14 +579,10 @@ class QuasiLinear:
         return self._slope
 
 
-def add_wheel_rail_element(mbs, node: int, element: WheelRailElement,
-                           analytic_jacobian: bool | None = None) -> int:
-    """Add ``element`` as an ObjectGenericODE2 on the wheelset node; returns the object number.
-
-    analytic_jacobian: give Exudyn the element's Jacobian (WheelRailElement.exudyn_jacobian) for the
-    static solver, the linearization and the implicit time integration, in place of its forward
-    differences (numericalDifferentiation.forODE2 = True still forces those); None: ANALYTIC_JACOBIAN.
-    """
+def add_wheel_rail_element(mbs, node: int, element: WheelRailElement) -> int:
+    """Add ``element`` as an ObjectGenericODE2 on the wheelset node with its analytic Jacobian
+    (WheelRailElement.exudyn_jacobian, for the static solver, the linearization and the implicit time
+    integration); returns the object number."""
 
     def force(mbs_, t, item, q, q_t):
         return element.generalized_forces(q, q_t)
@@ -597,6 +590,5 @@ def add_wheel_rail_element(mbs, node: int, element: WheelRailElement,
     def jacobian(mbs_, t, item, q, q_t, factor_q, factor_v):
         return element.exudyn_jacobian(q, q_t, factor_q, factor_v)
 
-    use = ANALYTIC_JACOBIAN if analytic_jacobian is None else analytic_jacobian
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=[node], massMatrix=np.zeros((6, 6)),
-                                           forceUserFunction=force, jacobianUserFunction=jacobian if use else 0))
+                                           forceUserFunction=force, jacobianUserFunction=jacobian))

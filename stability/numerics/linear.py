@@ -135,7 +135,8 @@ class Eigen:
 def linearize(built: BuiltVehicle, tolerance: float = NEWTON_TOLERANCE, epsilon: float | None = None) -> LinearSystem:
     """Linear system about the equilibrium stored in the initial state of ``built``.
 
-    epsilon: relative finite-difference step of the numerical Jacobians (Exudyn default 1e-7).
+    epsilon: relative finite-difference step of the numerical Jacobians (Exudyn default 1e-7; the
+    wheel–rail element's Jacobian is analytic).
     """
     ss = static_settings(tolerance)
     if epsilon is not None:
