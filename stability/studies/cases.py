@@ -33,7 +33,6 @@ from vehicle.spec import Track
 
 from stability.numerics.critical import DEFAULT_SCAN_KMH, MAX_SCAN_SPEEDS, CriticalSpeed, critical_speed
 from stability.numerics.equilibrium import KMH
-from stability.numerics.nonlinear import nonlinear_critical_speed
 
 __all__ = ["CASE_KEYS", "SCAN_KEYS", "WIND_SPEED", "WINDS", "DIRECTIONS",
            "SPEED_RANGE_KMH", "MIN_RADIUS", "MAX_CANT", "MAX_CANT_RATIO", "MAX_WIND_SPEED", "CENSORED",
@@ -354,6 +353,8 @@ def nonlinear_case(case: dict) -> dict:
     case = dict(case)
     v_start = float(case.pop("v_start_kmh"))
     r = resolve_case(case)
+    from stability.numerics.nonlinear import nonlinear_critical_speed   # here: it imports scipy.signal (0.8 s)
+
     result = nonlinear_critical_speed(build(r.model.spec, r.track), r.U_y, v_start / KMH)
     d = result.to_dict()
     periods = result.settle[-1:] + result.ramp
