@@ -225,3 +225,16 @@ def test_the_sign_of_a_wind_speed_means_a_direction_only_without_one():
         resolve_case({**base, "wind": "outer", "wind_speed": -10.7})
     with pytest.raises(ValueError, match=r"wind_speed = -60 m/s: must be in \[-50, 50\] m/s \(signed"):
         resolve_case({**base, "wind_speed": -60.0})
+
+
+def test_a_critical_speed_imports_neither_plots_nor_signal_processing():
+    """The process start (issue: a critical speed as a process ≤ 1.5 s): the critical-speed command's
+    import chain leaves out matplotlib (figures) and scipy.signal (the nonlinear EN 14363 filters),
+    together ~1 s of a start on the development machine."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import stability.app.commands.critical_speed, stability.studies.cases; "
+            "print(sorted(m for m in ('matplotlib', 'scipy.signal') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
