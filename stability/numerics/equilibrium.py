@@ -173,9 +173,15 @@ def start_from(built: BuiltVehicle, at: tuple[float, float], coordinates: list[f
 
 
 def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: int, visited: dict) -> int:
-    """Newton from the stored state to (speed, U_y) in steps of at most CONTINUATION_STEP, halving a
-    step on failure; returns the Newton iterations of the last solve. The bounded steps make the
-    equilibrium branch followed independent of how far apart the requested speeds are."""
+    """Newton from the stored state to (speed, U_y) in steps of at most CONTINUATION_STEP; returns the
+    Newton iterations of the last solve. The bounded steps make the equilibrium branch followed
+    independent of how far apart the requested speeds are.
+
+    Where Newton fails, the interval from the last converged point to the nearest failing one is
+    bisected (each midpoint continued from the last converged point) down to 1/2^max_halvings of the
+    step that first failed, and the failing point is then tried once more from there: a hard step
+    passes, an equilibrium limit raises with ``converged`` within that resolution below it. (Retrying
+    the failing point after every halving instead costs a failed Newton per halving at a limit.)"""
     if built.solved_at is None:
         initial_state(built)
         start = (min(speed, 20.0), 0.0)
@@ -189,16 +195,21 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
         residual = built.mbs.sys['staticSolver'].conv.residual
         raise EquilibriumError(f"no equilibrium at the start of the continuation ({_where(built, *done)}): "
                                f"residual {residual:.3g}", None, done, residual)
-    halvings = 0
+    failing, resolution = None, None   # the nearest point where Newton failed; the bisection's end
     while path:
         target = path[0]
         ok, outside = _solve_once(built, *target, ss)
         if ok:
             done = path.pop(0)
             visited[done] = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
+            if target == failing:                    # reached from close by: it was a hard step
+                failing = resolution = None
+            elif failing is not None and _distance(done, failing) > resolution:
+                path.insert(0, _midpoint(done, failing))   # bisect on towards it before trying it again
             continue
-        halvings += 1
-        if halvings > max_halvings:
+        if failing is None:
+            resolution = _distance(done, target) / 2 ** max_halvings
+        elif _distance(done, target) <= resolution * (1 + 1e-9):
             where = f"at {_where(built, *target)} (continued from {_where(built, *done)})"
             if outside is not None:
                 lo, hi = built.wheel_rail[outside[0]].y_range
@@ -208,9 +219,20 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
             residual = built.mbs.sys['staticSolver'].conv.residual
             raise EquilibriumError(f"no equilibrium {where}: Newton residual {residual:.3g} after "
                                    f"{built.mbs.sys['staticSolver'].it.newtonStepsCount} iterations", done, target, residual)
-        path.insert(0, tuple((a + b) / 2 for a, b in zip(done, target)))
+        failing = target
+        if _distance(done, target) > resolution:
+            path.insert(0, _midpoint(done, target))
     built.solved_at = (speed, U_y)
     return built.mbs.sys["staticSolver"].it.newtonStepsCount
+
+
+def _distance(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Distance of two operating points (V, U_y) in continuation steps (CONTINUATION_STEP)."""
+    return max(abs(y - x) / d for x, y, d in zip(a, b, CONTINUATION_STEP))
+
+
+def _midpoint(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+    return tuple((x + y) / 2 for x, y in zip(a, b))
 
 
 def report(built: BuiltVehicle, iterations: int = 0) -> Equilibrium:
