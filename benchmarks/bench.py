@@ -138,10 +138,12 @@ def nonlinear() -> dict:
             "rate": result.simulated_s / t}
 
 
-def parallel(jobs: int) -> dict:
+def parallel(jobs: int, repeat: int) -> dict:
+    """Serial and parallel wall times of a 6-case sweep, medians of ``repeat`` runs each (on a shared
+    2-core machine one run of either moves by ±15 %)."""
     cases = [{**CASE, "radius": r, "wind": w} for r in (5000.0, 7000.0, 9000.0) for w in ("none", "outer")]
-    serial, _ = median_time(lambda: run_study(critical_speed_case, cases, jobs=1, progress=False), 1)
-    par, _ = median_time(lambda: run_study(critical_speed_case, cases, jobs=jobs, progress=False), 1)
+    serial, _ = median_time(lambda: run_study(critical_speed_case, cases, jobs=1, progress=False), repeat)
+    par, _ = median_time(lambda: run_study(critical_speed_case, cases, jobs=jobs, progress=False), repeat)
     return {"name": "parallel efficiency", "what": f"sweep of {len(cases)} cases on {jobs} workers "
             f"(serial {serial:.2f} s; efficiency {serial / (jobs * par):.2f})", "median": par, "floor": serial / jobs,
             "floor_what": f"serial / {jobs}", "rate": serial / (jobs * par)}
@@ -178,7 +180,7 @@ def main() -> None:
             ("process", lambda: critical_speed_process(args.repeat)),
             ("amplitude curve", lambda: amplitude(args.repeat)),
             ("time integration", lambda: time_integration(args.repeat)),
-            ("parallel efficiency", lambda: parallel(args.jobs)),
+            ("parallel efficiency", lambda: parallel(args.jobs, args.repeat)),
             ("nonlinear", nonlinear)]
     if args.reproduce in ("quick", "both"):
         plan.append(("reproduce quick", lambda: reproduce_quick(args.jobs, 1)))
