@@ -13,7 +13,6 @@ tests carried their truncation (3.5e-6 of the vertical contact stiffness) into t
 """
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import exudyn as exu
@@ -35,8 +34,6 @@ LINEAR_CONE = {"contact": "cone", "creep": "linear", "saturation": False}
 KALKER_CONE = {"contact": "cone"}  # default creep: Kalker coefficients from the Hertz ellipse + SHE saturation
 STRAIGHT = Track()
 CURVE = load_model("bogie_rig").spec.track(6000.0, "left", 0.06)
-_DIFF = static_settings().staticSolver.newton.numericalDifferentiation
-REL_EPS, MIN_SIZE = _DIFF.relativeEpsilon, _DIFF.minimumCoordinateSize
 ULP = np.finfo(float).eps
 EIGEN_TOLERANCE = 1e-10   # relative: the matrices agree to rounding (measured 8e-13)
 MATRIX_TOLERANCE = 1e-10  # of each row's largest entry (measured 7e-13)
