@@ -27,7 +27,7 @@ from vehicle.builder import BuiltVehicle
 from stability.numerics.equilibrium import NEWTON_TOLERANCE, static_settings
 
 __all__ = ["MIN_FREQUENCY_HZ", "MAX_FREQUENCY_HZ", "LinearSystem", "ContactLinearization",
-           "contact_linearization", "Eigen", "linearize", "eigen"]
+           "contact_linearization", "Eigen", "linearize", "eigen", "state_matrix"]
 
 # Rules that decide which eigenvalues can be the hunting mode (documented in README "Method").
 MIN_FREQUENCY_HZ = 0.05   # below: non-oscillatory (real) modes
@@ -164,21 +164,29 @@ def eigen(lin: LinearSystem) -> Eigen:
 
 
 def _state_matrix(lin: LinearSystem) -> np.ndarray | None:
-    """ẋ = S x for x = (q_m, q̇_m, q_d), m the coordinates with mass and d those whose mass-matrix row
-    and column are zero (module doc); None when M_mm or D_dd is singular."""
+    """state_matrix of the system with d the coordinates whose mass-matrix row and column are zero;
+    None when M_mm or D_dd is singular."""
     zero = ~lin.M.any(axis=0) & ~lin.M.any(axis=1)
     d, m = np.flatnonzero(zero), np.flatnonzero(~zero)
-    K, D, Mmm, Ddd = lin.K, lin.D, lin.M[np.ix_(m, m)], lin.D[np.ix_(d, d)]
-    if np.linalg.cond(Mmm) > SINGULAR or (d.size and np.linalg.cond(Ddd) > SINGULAR):
+    if np.linalg.cond(lin.M[np.ix_(m, m)]) > SINGULAR or (d.size and np.linalg.cond(lin.D[np.ix_(d, d)]) > SINGULAR):
         return None
+    return state_matrix(lin.M, lin.D, lin.K, d)
+
+
+def state_matrix(M: np.ndarray, D: np.ndarray, K: np.ndarray, d) -> np.ndarray:
+    """ẋ = S x of M q̈ + D q̇ + K q = 0 for x = (q_m, q̇_m, q_d): d the indices of the massless
+    coordinates, whose rows D_dm q̇_m + D_dd q̇_d + K_dm q_m + K_dd q_d = 0 are solved for q̇_d (their
+    mass rows are not read), m the others in order."""
+    d = np.asarray(d, dtype=int)
+    m = np.setdiff1d(np.arange(len(M)), d)
     nm, nd = m.size, d.size
     # q̇_d = Q·(q_m, q̇_m, q_d) from the massless rows
-    Q = -np.linalg.solve(Ddd, np.hstack([K[np.ix_(d, m)], D[np.ix_(d, m)], K[np.ix_(d, d)]]))
+    Q = -np.linalg.solve(D[np.ix_(d, d)], np.hstack([K[np.ix_(d, m)], D[np.ix_(d, m)], K[np.ix_(d, d)]]))
     # q̈_m = −M_mm⁻¹ (K_mm q_m + D_mm q̇_m + K_md q_d + D_md q̇_d)
     forces = np.hstack([K[np.ix_(m, m)], D[np.ix_(m, m)], K[np.ix_(m, d)]]) + D[np.ix_(m, d)] @ Q
     S = np.zeros((2 * nm + nd, 2 * nm + nd))
     S[:nm, nm:2 * nm] = np.eye(nm)
-    S[nm:2 * nm] = -np.linalg.solve(Mmm, forces)
+    S[nm:2 * nm] = -np.linalg.solve(M[np.ix_(m, m)], forces)
     S[2 * nm:] = Q
     return S
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stability.numerics.linear import LinearSystem
+from stability.numerics.linear import LinearSystem, state_matrix
 
 __all__ = ["StateSpace", "paper_state_space"]
 
@@ -51,17 +51,10 @@ def paper_state_space(lin: LinearSystem, paper_dofs: dict[str, str]) -> StateSpa
     M = block(lin.M, x, x) + block(lin.M, x, s) @ T + block(lin.D, x, s) @ S
     D = block(lin.D, x, x) + block(lin.D, x, s) @ T + block(lin.K, x, s) @ S
     K = block(lin.K, x, x) + block(lin.K, x, s) @ T
-    nm = len(m)
-    im, id_ = slice(0, nm), slice(nm, len(x))
-    # damper rows: D_dm q̇_m + D_dd q̇_d + K_dm q_m + K_dd q_d = 0 (their mass rows are zero)
-    Ddd_inv = np.linalg.inv(D[id_, id_])
-    qd_dot = -Ddd_inv @ np.hstack([D[id_, im], K[id_, im], K[id_, id_]])   # in terms of (q̇_m, q_m, q_d)
-    Minv = np.linalg.inv(M[im, im])
-    qm_ddot = -Minv @ (np.hstack([D[im, im], K[im, im], K[im, id_]]) + D[im, id_] @ qd_dot)
-    nd = len(d)
-    A = np.vstack([qm_ddot,
-                   np.hstack([np.eye(nm), np.zeros((nm, nm + nd))]),
-                   qd_dot])
+    nm, nd = len(m), len(d)
+    first = state_matrix(M, D, K, np.arange(nm, nm + nd))   # in (q_m, q̇_m, q_d); the paper's: (q̇_m, q_m, q_d)
+    order = np.r_[nm:2 * nm, 0:nm, 2 * nm:2 * nm + nd]
+    A = first[np.ix_(order, order)]
     names = tuple(paper_dofs)
     states = tuple(f"d/dt {n}" for n in names) + names + tuple(lin.labels[i] for i in d)
     return StateSpace(A, states)
