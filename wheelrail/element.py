@@ -547,12 +547,7 @@ class ScalarSpline:
         return i, y - self.x[i]
 
     def __call__(self, y: float) -> list[float]:
-        i = bisect.bisect_right(self.x, y) - 1    # _piece, inlined: the kernel's hot path
-        if i < 0:
-            i = 0
-        elif i > self.last:
-            i = self.last
-        d = y - self.x[i]
+        i, d = self._piece(y)
         v = self._powers
         v[0], v[1], v[2] = d * d * d, d * d, d
         return np.dot(self.coefficients[i], v).tolist()
