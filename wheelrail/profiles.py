@@ -20,7 +20,7 @@ from __future__ import annotations
 import hashlib
 import re
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -447,9 +447,11 @@ SHIPPED = {
 }
 
 
+@lru_cache(maxsize=None)
 def shipped(name: str) -> Profile:
     """A profile shipped in ``wheelrail/data/profiles``: 'S1002' (wheel) or 'UIC60' (rail, already
-    inclined 1:40, so its ``inclination`` is 1/40). See wheelrail/data/README.md for the source."""
+    inclined 1:40, so its ``inclination`` is 1/40). See wheelrail/data/README.md for the source.
+    Read once per process (a Profile is immutable)."""
     if name not in SHIPPED:
         raise ValueError(f"shipped profile {name!r}: must be one of {sorted(SHIPPED)}")
     filename, inclination = SHIPPED[name]
@@ -465,7 +467,7 @@ def load(source, kind: str, inclination: float = 0.0) -> Profile:
     S1002 wheel, UIC60 rail), or a file path — ``.prw``/``.prr`` read as SIMPACK, anything else as
     plain ``y z`` in mm, refused unless it lies in the profile frame (check_orientation: a wheel's
     flange down at y < 0, a rail's head up). ``inclination``: the rail inclination already in a
-    file's data."""
+    file's data. A file is read once per process while its size and modification time stay the same."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}: must be one of {KINDS}")
     if isinstance(source, Profile):
@@ -475,6 +477,16 @@ def load(source, kind: str, inclination: float = 0.0) -> Profile:
     if source is None:
         return shipped(DEFAULT[kind])
     path = Path(source)
+    try:
+        st = path.stat()
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read profile file ({exc.strerror})") from None
+    return _read(path, path.resolve(), st.st_size, st.st_mtime_ns, kind, float(inclination))
+
+
+@lru_cache(maxsize=64)
+def _read(path: Path, resolved: Path, size: int, mtime_ns: int, kind: str, inclination: float) -> Profile:
+    """load's reading of ``path`` (cached by the file it resolves to, its size and modification time)."""
     if path.suffix.lower() in (".prw", ".prr"):
         profile = read_simpack(path, kind=kind, inclination=inclination)
     else:
