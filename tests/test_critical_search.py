@@ -3,17 +3,19 @@ windows narrower than the scan step. Synthetic max Re λ(V) for the search logic
 for the two cases the issue measured."""
 import numpy as np
 import pytest
+import scipy.optimize
 
 from stability.numerics import critical
 from stability.studies.cases import run_case
 from stability.numerics.equilibrium import KMH, EquilibriumError
-from stability.numerics.linear import ContactLinearization
+from stability.numerics.linear import ContactLinearization, Eigen
 from wheelrail.element import AmplitudeRangeError
 
 
 def synthetic(monkeypatch, max_real, limit_kmh=None, amplitude_limit_kmh=None):
-    """critical.stability_at replaced by max_real(V in km/h); no equilibrium above limit_kmh, no
-    describing function above amplitude_limit_kmh."""
+    """critical.stability_at replaced by max_real(V in km/h) — a float (one mode at 3.2 Hz) or the
+    candidate modes' eigenvalues (Im λ > 0); no equilibrium above limit_kmh, no describing function
+    above amplitude_limit_kmh."""
     calls = []
 
     def fake(built, v, U_y=0.0, **_):
@@ -22,9 +24,12 @@ def synthetic(monkeypatch, max_real, limit_kmh=None, amplitude_limit_kmh=None):
             raise EquilibriumError("no equilibrium", converged=None, failed=(v, U_y), residual=1e3)
         if amplitude_limit_kmh is not None and v * KMH > amplitude_limit_kmh:
             raise AmplitudeRangeError("y0 ± A leaves the contact table")
-        m = float(max_real(v * KMH))
-        contact = ContactLinearization("describing", 3e-3)
-        return critical.SpeedPoint(v, m, complex(m, 20.0), -np.inf, None, None, contact)
+        modes = max_real(v * KMH)
+        modes = np.atleast_1d(modes if np.iscomplexobj(modes) else complex(modes, 20.0))
+        e = Eigen(np.concatenate([modes, modes.conj()]), None, [])
+        k = e.least_damped()
+        return critical.SpeedPoint(v, float(e.values[k].real), complex(e.values[k]), -np.inf, e, None,
+                                   ContactLinearization("describing", 3e-3))
 
     monkeypatch.setattr(critical, "stability_at", fake)
     return calls
@@ -40,6 +45,35 @@ def test_a_window_narrower_than_the_step_is_found(monkeypatch):
     assert r.status == "critical"
     assert r.critical_speed * KMH == pytest.approx(exact, abs=0.01)
     assert [c[1] for c in r.crossings] == ["unstable", "stable"]
+
+
+def kink(v):
+    """A hunting mode (4.5 Hz) crossing at 310.85 km/h through a less damped mode (0.43 Hz) at −0.25 1/s."""
+    return np.array([complex(-0.25, 2.7), complex(0.4 * (v - 310.85), 28.0)])
+
+
+def test_the_onset_is_refined_on_the_mode_that_becomes_unstable(monkeypatch):
+    """max Re λ has a kink where the hunting mode overtakes the flat one: Brent's method on the
+    hunting mode's own real part needs fewer speeds than on max Re λ, for the same onset."""
+    counts, speeds = [], []
+    for refine in (critical._refine_onset, lambda at, lo, hi, xtol: scipy.optimize.brentq(
+            lambda v: at(v).max_real, lo, hi, xtol=xtol)):
+        monkeypatch.setattr(critical, "_refine_onset", refine)
+        calls = synthetic(monkeypatch, kink)
+        r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=20 / KMH)
+        counts.append(len(calls))
+        speeds.append(r.critical_speed * KMH)
+    assert speeds == pytest.approx([310.85, 310.85], abs=0.01)
+    assert counts[0] < counts[1]
+
+
+def test_a_mode_that_crosses_first_is_not_missed(monkeypatch):
+    """In the last bracket the mode least damped at its upper end (A, crossing at 309.6 km/h) is not
+    the one that crosses first (B, at 309.0): the onset is B's."""
+    synthetic(monkeypatch, lambda v: np.array([complex(5.0 * (v - 309.6), 25.0), complex(0.5 * (v - 309.0), 60.0)]))
+    r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=20 / KMH)
+    assert r.status == "critical" and r.critical_speed * KMH == pytest.approx(309.0, abs=0.01)
+    assert r.frequency_hz == pytest.approx(60.0 / (2 * np.pi))
 
 
 def test_a_cut_scan_is_never_stable(monkeypatch):

@@ -195,7 +195,7 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
         lo, hi = crossings[onset][3]
         point = min(scan, key=lambda p: abs(p.speed - crossings[onset][0]))
         try:
-            v = scipy.optimize.brentq(lambda v: at(v).max_real, lo, hi, xtol=xtol)
+            v = _refine_onset(at, lo, hi, xtol)
             point = at(v)
             crossings[onset] = (v, "unstable", True, (lo, hi))
         except (EquilibriumError, AmplitudeRangeError) as exc:  # keep the interpolated value, flagged as not refined
@@ -211,6 +211,29 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
     else:
         status, first = limit_status or "stable", None
     return CriticalSpeed(status, first, v_min, v_max, crossings, point, scan, time.perf_counter() - start, limit)
+
+
+def _refine_onset(at, lo: float, hi: float, xtol: float) -> float:
+    """The speed (m/s) within xtol of the sign change of max Re λ between lo (stable) and hi
+    (unstable), both evaluated. Brent's method on the real part of the mode unstable at hi, followed
+    down to lo by nearest neighbour in the complex plane: smooth, where max Re λ has a kink at which
+    that mode overtakes a less damped one. Should max Re λ not change sign where that mode does (it
+    followed another mode), Brent's method on max Re λ in the first bracket that remains."""
+    tracked = {hi: at(hi).eigenvalue}
+
+    def real_part(v: float) -> float:
+        p = at(v)
+        values = p.eigen.values[p.eigen.candidates()]
+        previous = tracked[min(tracked, key=lambda u: abs(u - v))]
+        tracked[v] = complex(values[np.argmin(np.abs(values - previous))]) if values.size else p.eigenvalue
+        return tracked[v].real
+
+    v = scipy.optimize.brentq(real_part, lo, hi, xtol=xtol)
+    speeds = sorted(tracked)
+    a, b = next((a, b) for a, b in zip(speeds, speeds[1:]) if at(a).max_real < 0 <= at(b).max_real)
+    if a <= v <= b and b - a <= 2 * xtol * (1 + 1e-9):
+        return v
+    return scipy.optimize.brentq(lambda u: at(u).max_real, a, b, xtol=xtol)
 
 
 def _refine_below_onset(at, points: dict) -> None:
