@@ -28,6 +28,7 @@ __all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "EquilibriumError", "
 KMH = 3.6
 CONTINUATION_STEP = (20.0 / KMH, 5.0)  # largest step of the speed (m/s) and lateral air velocity (m/s)
 NEWTON_TOLERANCE = 1e-6   # Newton's default relative tolerance on the residual (tests/test_convergence.py: 1e-9 agrees)
+PREDICT_REACH = 1.5       # the secant predictor extrapolates at most this many times the step it is taken over
 
 
 class EquilibriumError(RuntimeError):
@@ -177,11 +178,13 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
     Newton iterations of the last solve. The bounded steps make the equilibrium branch followed
     independent of how far apart the requested speeds are.
 
-    Where Newton fails, the interval from the last converged point to the nearest failing one is
-    bisected (each midpoint continued from the last converged point) down to 1/2^max_halvings of the
-    step that first failed, and the failing point is then tried once more from there: a hard step
-    passes, an equilibrium limit raises with ``converged`` within that resolution below it. (Retrying
-    the failing point after every halving instead costs a failed Newton per halving at a limit.)"""
+    Each Newton solve starts from the secant prediction (_predict) through the last converged point
+    and the visited one nearest the target on the same line. Where Newton fails, the interval from
+    the last converged point to the nearest failing one is bisected (each midpoint continued from the
+    last converged point) down to 1/2^max_halvings of the step that first failed, and the failing
+    point is then tried once more from there: a hard step passes, an equilibrium limit raises with
+    ``converged`` within that resolution below it. (Retrying the failing point after every halving
+    instead costs a failed Newton per halving at a limit.)"""
     if built.solved_at is None:
         initial_state(built)
         start = (min(speed, 20.0), 0.0)
@@ -195,9 +198,11 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
         residual = built.mbs.sys['staticSolver'].conv.residual
         raise EquilibriumError(f"no equilibrium at the start of the continuation ({_where(built, *done)}): "
                                f"residual {residual:.3g}", None, done, residual)
+    visited.setdefault(done, built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
     failing, resolution = None, None   # the nearest point where Newton failed; the bisection's end
     while path:
         target = path[0]
+        built.mbs.systemData.SetODE2Coordinates(_predict(visited, done, target), exu.ConfigurationType.Initial)
         ok, outside = _solve_once(built, *target, ss)
         if ok:
             done = path.pop(0)
@@ -224,6 +229,29 @@ def _continue(built: BuiltVehicle, speed: float, U_y: float, ss, max_halvings: i
             path.insert(0, _midpoint(done, target))
     built.solved_at = (speed, U_y)
     return built.mbs.sys["staticSolver"].it.newtonStepsCount
+
+
+def _predict(visited: dict, done: tuple[float, float], target: tuple[float, float]) -> list[float]:
+    """ODE2 coordinates to start Newton at operating point ``target`` from the converged one ``done``
+    (both keys of or going into ``visited``): linear through done and the visited point p on the
+    line done–target within one continuation step of done that lies nearest the target
+    (interpolation if p lies beyond it, extrapolation by at most PREDICT_REACH times |p − done| if
+    p lies behind done); done's own coordinates if there is none."""
+    q = visited[done]
+    step = [(b - a) / d for a, b, d in zip(done, target, CONTINUATION_STEP)]
+    best, t_best, miss = None, 0.0, math.inf   # the point used, target = done + t·(p − done), |target − p|
+    for p in visited:
+        d = [(b - a) / s for a, b, s in zip(done, p, CONTINUATION_STEP)]
+        norm = d[0] * d[0] + d[1] * d[1]
+        if p == done or norm > 1.0 or abs(d[0] * step[1] - d[1] * step[0]) > 1e-9 * max(1.0, norm):
+            continue
+        t = (step[0] * d[0] + step[1] * d[1]) / norm
+        if t >= -PREDICT_REACH and abs(t - 1.0) * math.sqrt(norm) < miss:
+            best, t_best, miss = p, t, abs(t - 1.0) * math.sqrt(norm)
+    if best is None:
+        return q
+    q, qp = np.asarray(q), np.asarray(visited[best])
+    return (q + t_best * (qp - q)).tolist()
 
 
 def _distance(a: tuple[float, float], b: tuple[float, float]) -> float:
