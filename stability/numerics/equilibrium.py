@@ -48,7 +48,8 @@ class ContactRangeError(EquilibriumError):
 
 
 def static_settings(tolerance: float = NEWTON_TOLERANCE) -> exu.SimulationSettings:
-    """Static-solver settings used throughout: dense Newton, no solution file, quiet.
+    """Static-solver settings used throughout: modified Newton with dense LU (Eigen's), no solution
+    file, quiet.
 
     tolerance: Newton's relative tolerance on the residual.
     """
@@ -58,9 +59,10 @@ def static_settings(tolerance: float = NEWTON_TOLERANCE) -> exu.SimulationSettin
     ss.staticSolver.useLoadFactor = False
     ss.staticSolver.newton.relativeTolerance = tolerance
     ss.staticSolver.newton.absoluteTolerance = 1e-6
-    ss.staticSolver.newton.maxIterations = 15   # converged continuation steps take 2-5
+    ss.staticSolver.newton.maxIterations = 15   # converged continuation steps take 1-10
     ss.staticSolver.newton.useModifiedNewton = True
     ss.staticSolver.adaptiveStep = False
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenDense   # LU of Eigen: faster than EXUdense at this size
     return ss
 
 
