@@ -177,13 +177,16 @@ def state_matrix(M: np.ndarray, D: np.ndarray, K: np.ndarray, d) -> np.ndarray:
     """ẋ = S x of M q̈ + D q̇ + K q = 0 for x = (q_m, q̇_m, q_d): d the indices of the massless
     coordinates, whose rows D_dm q̇_m + D_dd q̇_d + K_dm q_m + K_dd q_d = 0 are solved for q̇_d (their
     mass rows are not read), m the others in order."""
-    d = np.asarray(d, dtype=int)
-    m = np.setdiff1d(np.arange(len(M)), d)
-    nm, nd = m.size, d.size
+    massless = np.zeros(len(M), dtype=bool)
+    massless[np.asarray(d, dtype=int)] = True
+    m = np.flatnonzero(~massless)
+    nm, nd = m.size, len(M) - m.size
+    order = np.concatenate([m, np.flatnonzero(massless)])
+    K, D = K[np.ix_(order, order)], D[np.ix_(order, order)]   # (m, d) blocks
     # q̇_d = Q·(q_m, q̇_m, q_d) from the massless rows
-    Q = -np.linalg.solve(D[np.ix_(d, d)], np.hstack([K[np.ix_(d, m)], D[np.ix_(d, m)], K[np.ix_(d, d)]]))
+    Q = -np.linalg.solve(D[nm:, nm:], np.hstack([K[nm:, :nm], D[nm:, :nm], K[nm:, nm:]]))
     # q̈_m = −M_mm⁻¹ (K_mm q_m + D_mm q̇_m + K_md q_d + D_md q̇_d)
-    forces = np.hstack([K[np.ix_(m, m)], D[np.ix_(m, m)], K[np.ix_(m, d)]]) + D[np.ix_(m, d)] @ Q
+    forces = np.hstack([K[:nm, :nm], D[:nm, :nm], K[:nm, nm:]]) + D[:nm, nm:] @ Q
     S = np.zeros((2 * nm + nd, 2 * nm + nd))
     S[:nm, nm:2 * nm] = np.eye(nm)
     S[nm:2 * nm] = -np.linalg.solve(M[np.ix_(m, m)], forces)
