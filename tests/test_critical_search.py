@@ -67,6 +67,15 @@ def test_the_onset_is_refined_on_the_mode_that_becomes_unstable(monkeypatch):
     assert counts[0] < counts[1]
 
 
+def test_the_kink_does_not_make_the_search_bisect_far_below_it(monkeypatch):
+    """The Lipschitz refinement narrows the onset interval (300–320 km/h) before the ones below it:
+    then the steep slope is local to the onset, and 280–300 km/h, flat, is not bisected."""
+    calls = synthetic(monkeypatch, kink)
+    critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=20 / KMH)
+    assert not [v for v in calls if v < 300.0 and not np.isclose(v % 20.0, 0.0, atol=1e-6) and
+                not np.isclose(v % 20.0, 20.0, atol=1e-6)]
+
+
 def test_a_mode_that_crosses_first_is_not_missed(monkeypatch):
     """In the last bracket the mode least damped at its upper end (A, crossing at 309.6 km/h) is not
     the one that crosses first (B, at 309.0): the onset is B's."""

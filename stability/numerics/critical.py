@@ -239,7 +239,9 @@ def _refine_onset(at, lo: float, hi: float, xtol: float) -> float:
 def _refine_below_onset(at, points: dict) -> None:
     """Bisect the stable scan intervals below the first onset where max Re λ could reach zero at the
     rate it changes nearby: max(f(a), f(b)) + L·(b − a)/2 ≥ 0, L the largest |slope| of the interval
-    and its neighbours (a Lipschitz bound), down to REFINE_WIDTH, at most REFINE_MAX evaluations."""
+    and its neighbours (a Lipschitz bound), down to REFINE_WIDTH, at most REFINE_MAX evaluations;
+    the highest such interval first, so that the onset's own interval is narrowed before the slope
+    of its kink (where the unstable mode overtakes a less damped one) spreads to those below it."""
     for _ in range(REFINE_MAX):
         scan = sorted(points.values(), key=lambda p: p.speed)
         v = np.array([p.speed for p in scan])
@@ -256,7 +258,7 @@ def _refine_below_onset(at, points: dict) -> None:
         candidates = candidates[candidates < end]
         if candidates.size == 0:
             return
-        i = candidates[0]
+        i = candidates[-1]   # the highest first: narrowing the onset interval localises its slope
         try:
             at(0.5 * (v[i] + v[i + 1]))
         except (EquilibriumError, AmplitudeRangeError):
