@@ -22,7 +22,7 @@ from vehicle.preload import static_wheel_load
 from vehicle.track import body_acceleration, rotation_z
 from wheelrail.element import Column
 
-__all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "EquilibriumError", "ContactRangeError", "Equilibrium",
+__all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "PREDICT_REACH", "EquilibriumError", "ContactRangeError", "Equilibrium",
            "static_settings", "solve_equilibrium", "continue_to", "start_from", "report", "equilibrium", "in_flange"]
 
 KMH = 3.6
