@@ -409,7 +409,8 @@ def _outcomes(func, cases: list[dict], executor, jobs: int) -> Iterator[tuple[in
         if own:
             if not finished:
                 _end_workers(executor)
-            executor.shutdown(wait=finished, cancel_futures=True)
+            # not waiting: finished workers exit by themselves; the caller is spared their teardown (~10 ms)
+            executor.shutdown(wait=False, cancel_futures=True)
 
 
 def _result_row(case: dict, outcome) -> dict:
