@@ -34,7 +34,8 @@ def test_the_visited_point_nearest_the_target_is_used():
 @pytest.mark.parametrize("other", [
     (10.0 - 0.5 * DV, 1.0),            # off the line of the continuation (a different wind)
     (10.0 - 1.5 * DV, 0.0),            # more than one continuation step away
-    (10.0 - 0.4 / (PREDICT_REACH + 0.5) * DV, 0.0)])   # the target lies too far beyond it
+    (10.0 - 0.4 / (PREDICT_REACH + 0.5) * DV, 0.0),    # the target lies too far behind it
+    (10.0 + 0.4 / (PREDICT_REACH + 1.5) * DV, 0.0)])   # ... or too far beyond it
 def test_no_prediction_from_a_point_it_cannot_use(other):
     visited = {(10.0, 0.0): line(10.0), other: line(*other)}
     assert _predict(visited, (10.0, 0.0), (10.0 + 0.4 * DV, 0.0)) == line(10.0)

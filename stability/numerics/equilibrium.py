@@ -28,7 +28,7 @@ __all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "PREDICT_REACH", "Equ
 KMH = 3.6
 CONTINUATION_STEP = (20.0 / KMH, 5.0)  # largest step of the speed (m/s) and lateral air velocity (m/s)
 NEWTON_TOLERANCE = 1e-6   # Newton's default relative tolerance on the residual (tests/test_convergence.py: 1e-9 agrees)
-PREDICT_REACH = 1.5       # the secant predictor extrapolates at most this many times the step it is taken over
+PREDICT_REACH = 1.5       # the secant predictor extrapolates at most this many times the secant's own span
 
 
 class EquilibriumError(RuntimeError):
@@ -237,8 +237,8 @@ def _predict(visited: dict, done: tuple[float, float], target: tuple[float, floa
     """ODE2 coordinates to start Newton at operating point ``target`` from the converged one ``done``
     (both keys of or going into ``visited``): linear through done and the visited point p on the
     line done–target within one continuation step of done that lies nearest the target
-    (interpolation if p lies beyond it, extrapolation by at most PREDICT_REACH times |p − done| if
-    p lies behind done); done's own coordinates if there is none."""
+    (interpolation if p lies beyond it; an extrapolation reaches at most PREDICT_REACH times
+    |p − done| beyond done or p); done's own coordinates if there is none."""
     q = visited[done]
     step = [(b - a) / d for a, b, d in zip(done, target, CONTINUATION_STEP)]
     best, t_best, miss = None, 0.0, math.inf   # the point used, target = done + t·(p − done), |target − p|
@@ -248,7 +248,7 @@ def _predict(visited: dict, done: tuple[float, float], target: tuple[float, floa
         if p == done or norm > 1.0 or abs(d[0] * step[1] - d[1] * step[0]) > 1e-9 * max(1.0, norm):
             continue
         t = (step[0] * d[0] + step[1] * d[1]) / norm
-        if t >= -PREDICT_REACH and abs(t - 1.0) * math.sqrt(norm) < miss:
+        if -PREDICT_REACH <= t <= 1.0 + PREDICT_REACH and abs(t - 1.0) * math.sqrt(norm) < miss:
             best, t_best, miss = p, t, abs(t - 1.0) * math.sqrt(norm)
     if best is None:
         return q
