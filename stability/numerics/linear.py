@@ -177,11 +177,12 @@ def state_matrix(M: np.ndarray, D: np.ndarray, K: np.ndarray, d) -> np.ndarray:
     """ẋ = S x of M q̈ + D q̇ + K q = 0 for x = (q_m, q̇_m, q_d): d the indices of the massless
     coordinates, whose rows D_dm q̇_m + D_dd q̇_d + K_dm q_m + K_dd q_d = 0 are solved for q̇_d (their
     mass rows are not read), m the others in order."""
+    d = np.asarray(d, dtype=int)
     massless = np.zeros(len(M), dtype=bool)
-    massless[np.asarray(d, dtype=int)] = True
+    massless[d] = True
     m = np.flatnonzero(~massless)
-    nm, nd = m.size, len(M) - m.size
-    order = np.concatenate([m, np.flatnonzero(massless)])
+    nm, nd = m.size, d.size
+    order = np.concatenate([m, d])
     K, D = K[np.ix_(order, order)], D[np.ix_(order, order)]   # (m, d) blocks
     # q̇_d = Q·(q_m, q̇_m, q_d) from the massless rows
     Q = -np.linalg.solve(D[nm:, nm:], np.hstack([K[nm:, :nm], D[nm:, :nm], K[nm:, nm:]]))
