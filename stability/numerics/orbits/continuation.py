@@ -1,0 +1,461 @@
+"""Pseudo-arclength continuation of periodic orbits in the parameter V, with the branch's special
+points located.
+
+The unknowns y = (x0, T, V) are scaled to z = (x0/scale, T/T_ref, V/V_ref) (T_ref, V_ref those of
+the start). G(y) = (x_N − x0, c·(x0 − a)) has n + 1 rows and the n + 2 unknowns; its Jacobian
+[[Φ − I, ∂x_N/∂T, ∂x_N/∂V], [c, 0, 0]] comes from one sensitivity run (flow.trapezoidal). A step:
+
+* tangent t: the unit null vector of the scaled Jacobian, oriented along the previous one;
+* predictor z_p = z + ds·t; phase condition the section through x0 orthogonal to the flow there;
+* corrector: Newton on (G(z), t·(z − z_p)) = 0, the matrix reused from the previous orbit while it
+  contracts (chord), renewed otherwise; converged at every |r_i| ≤ tolerance·scale_i;
+* step control: ds × 1.5 after ≤ 3 iterations (up to ds_max), halved after a failure or a turn of
+  the tangent by more than MAX_TURN; the branch ends below ds_min.
+
+Special points, each located by a secant on its test function along the branch (re-stepping from
+the orbit before it):
+
+* ``fold``: t_V (the speed component of the tangent) changes sign;
+* ``period-doubling`` / ``neimark-sacker`` / ``branch-point``: the number of multipliers outside the
+  unit circle changes (test |μ| − 1 of the multiplier that crossed) through −1 / as a complex pair /
+  through +1 without a fold;
+* the system's own flags (``system.flags(trajectory)`` → {name: bool}, optional): ``<name> starts``
+  and ``<name> ends`` where one changes (bracketed only);
+* ``hopf``: the amplitude fell below ``amplitude_min`` (the branch returned to an equilibrium);
+* ``end``: the speed range, max_points, the system refused a state, or the step fell below ds_min.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from stability.numerics.orbits.flow import FlowError, TOLERANCE as STEP_TOLERANCE, trapezoidal
+from stability.numerics.orbits.shooting import (TOLERANCE, Orbit, Section, ShootingError, flow_section,
+                                                orbit_from_flow)
+from stability.numerics.orbits.system import System
+
+__all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "branch_from_hopf", "MAX_TURN"]
+
+MAX_TURN = 0.8          # smallest t·t_prev accepted between consecutive tangents (cos ≈ 37°)
+MAX_CORRECTOR = 8       # corrector iterations before a step is retried with ds/2
+REFINE_ITERATIONS = 4   # secant steps locating a special point
+UNIT_CIRCLE = 1e-6      # |μ| − 1 beyond which a multiplier counts as outside the unit circle
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """ds, ds_min, ds_max: arclength steps (scaled units, see the module doc); speed_range (V_min,
+    V_max); speed_scale: V_ref (default |V| of the start); max_points orbits; steps per period; tolerance of the shooting residual; amplitude_min:
+    the branch ends at a Hopf point below it (in the system's amplitude unit)."""
+
+    ds: float = 0.02
+    ds_min: float = 1e-4
+    ds_max: float = 0.2
+    speed_range: tuple[float, float] = (0.0, np.inf)
+    speed_scale: float | None = None
+    max_points: int = 60
+    steps: int = 200
+    tolerance: float = TOLERANCE
+    amplitude_min: float = 0.0
+
+    def __post_init__(self):
+        if not (0 < self.ds_min <= self.ds <= self.ds_max):
+            raise ValueError(f"arclength steps: need 0 < ds_min ≤ ds ≤ ds_max, got {self.ds_min}, {self.ds}, "
+                             f"{self.ds_max}")
+        lo, hi = self.speed_range
+        if not lo < hi:
+            raise ValueError(f"speed_range = {self.speed_range}: need V_min < V_max")
+        if self.speed_scale is not None and not (np.isfinite(self.speed_scale) and self.speed_scale > 0):
+            raise ValueError(f"speed_scale = {self.speed_scale!r}: must be a finite number > 0")
+        if not (isinstance(self.max_points, int) and self.max_points >= 1):
+            raise ValueError(f"max_points = {self.max_points!r}: must be an integer ≥ 1")
+        if not (isinstance(self.steps, int) and self.steps >= 4):
+            raise ValueError(f"steps = {self.steps!r}: must be an integer ≥ 4")
+
+
+@dataclass
+class SpecialPoint:
+    """A special point of a branch: kind, speed V, amplitude and frequency (Hz) there; bracket: the
+    speeds of the orbits on either side; converged: located by the secant within 1e-6·V (else the
+    values are interpolated within the bracket); index: the orbit before it."""
+
+    kind: str
+    speed: float
+    amplitude: float
+    frequency_hz: float
+    bracket: tuple[float, float]
+    converged: bool
+    index: int
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "speed": self.speed, "amplitude": self.amplitude,
+                "frequency_hz": self.frequency_hz, "bracket": list(self.bracket), "converged": self.converged,
+                "index": self.index, "note": self.note}
+
+
+@dataclass
+class Branch:
+    """Orbits along a branch in the order computed, their amplitudes (system.amplitude), the special
+    points, and why the branch ended."""
+
+    orbits: list[Orbit] = field(default_factory=list)
+    amplitudes: list[float] = field(default_factory=list)
+    points: list[SpecialPoint] = field(default_factory=list)
+    end_reason: str = ""
+
+    @property
+    def speeds(self) -> np.ndarray:
+        return np.array([o.speed for o in self.orbits])
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.array([o.stable for o in self.orbits], dtype=bool)
+
+    def special(self, kind: str) -> list[SpecialPoint]:
+        return [p for p in self.points if p.kind == kind]
+
+    def lowest_stable_speed(self) -> float | None:
+        """The lowest speed of a stable orbit on the branch, or at a fold bounding a stable part
+        (the nonlinear critical speed where the branch is the hunting branch); None if no orbit is
+        stable."""
+        candidates = [o.speed for o in self.orbits if o.stable]
+        for p in self.special("fold"):
+            i = p.index
+            if any(o.stable for o in self.orbits[max(i, 0):i + 2]):
+                candidates.append(p.speed)
+        return min(candidates) if candidates else None
+
+    def to_dict(self) -> dict:
+        return {"orbits": [{"speed": o.speed, "period": o.period, "frequency_hz": o.frequency_hz,
+                            "amplitude": a, "max_multiplier": o.max_multiplier, "stable": o.stable,
+                            "trivial_error": o.trivial_error, "residual": o.residual}
+                           for o, a in zip(self.orbits, self.amplitudes)],
+                "points": [p.to_dict() for p in self.points], "end_reason": self.end_reason}
+
+    def plot(self, ax=None, *, speed_factor: float = 1.0, amplitude_factor: float = 1.0, label: str = "",
+             color=None):
+        """Amplitude against speed (× the factors): stable solid, unstable dashed, special points
+        marked. Returns the axes."""
+        import matplotlib.pyplot as plt
+        ax = ax if ax is not None else plt.gca()
+        V = self.speeds * speed_factor
+        A = np.asarray(self.amplitudes) * amplitude_factor
+        stable = self.stable
+        line = None
+        for i in range(len(V) - 1):
+            style = "-" if stable[i] and stable[i + 1] else "--"
+            (line,) = ax.plot(V[i:i + 2], A[i:i + 2], style, color=color if line is None else line.get_color(),
+                              label=label if i == 0 and label else None)
+        if len(V) == 1:
+            ax.plot(V, A, "o", color=color, label=label or None)
+        markers = {"fold": "v", "hopf": "o", "period-doubling": "s", "neimark-sacker": "D", "branch-point": "^"}
+        for p in self.points:
+            if p.kind in markers:
+                ax.plot(p.speed * speed_factor, p.amplitude * amplitude_factor, markers[p.kind], mfc="none",
+                        color="k", ms=8)
+        return ax
+
+
+def _phase(system: System, x: np.ndarray, speed: float) -> Section:
+    return flow_section(system, x, speed)
+
+
+class _Problem:
+    """The scaled extended system of one branch (module doc)."""
+
+    def __init__(self, system: System, options: ContinuationOptions, T_ref: float, V: float):
+        self.system, self.options = system, options
+        V_ref = options.speed_scale or abs(V)
+        if not V_ref > 0:
+            raise ValueError("the start's speed is 0: give ContinuationOptions.speed_scale")
+        self.n = system.dimension
+        self.sigma = np.concatenate([system.scale, [T_ref, V_ref]])
+
+    def unpack(self, z):
+        y = z * self.sigma
+        return y[:self.n], y[self.n], y[self.n + 1]
+
+    def pack(self, x, T, V):
+        return np.concatenate([x, [T, V]]) / self.sigma
+
+    def run(self, z, sensitivities: bool):
+        x, T, V = self.unpack(z)
+        if not T > 0:
+            raise ShootingError(f"the corrector drove the period to {T:.4g} s")
+        return trapezoidal(self.system, x, T, V, self.options.steps, sensitivities=sensitivities,
+                           tolerance=STEP_TOLERANCE)
+
+    def residual(self, z, flow, section: Section):
+        x, _, _ = self.unpack(z)
+        r = (flow.end - x) / self.system.scale
+        c = section(x) / float(np.abs(section.normal) @ self.system.scale)
+        return np.append(r, c)
+
+    def jacobian(self, flow, section: Section):
+        n = self.n
+        J = np.zeros((n + 1, n + 2))
+        J[:n, :n] = flow.monodromy - np.eye(n)
+        J[:n, n] = flow.d_period
+        J[:n, n + 1] = flow.d_speed
+        J[n, :n] = section.normal
+        row = np.append(self.system.scale, np.abs(section.normal) @ self.system.scale)
+        return J * self.sigma[None, :] / row[:, None]
+
+    def with_section(self, J, section: Section):
+        """J with its phase row for ``section``."""
+        J = J.copy()
+        J[self.n, :] = 0.0
+        J[self.n, :self.n] = section.normal * self.system.scale / float(np.abs(section.normal) @ self.system.scale)
+        return J
+
+    @staticmethod
+    def tangent(J, previous):
+        A = np.vstack([J, previous])
+        b = np.zeros(J.shape[0] + 1)
+        b[-1] = 1.0
+        t = np.linalg.solve(A, b)
+        return t / np.linalg.norm(t)
+
+
+@dataclass
+class _Point:
+    z: np.ndarray
+    orbit: Orbit
+    amplitude: float
+    tangent: np.ndarray
+    J: np.ndarray
+    flags: dict
+
+
+def _correct(problem: _Problem, z_pred, t, J, section: Section, options: ContinuationOptions):
+    """Newton from z_pred on (G, t·(z − z_pred)) = 0; returns (z, flow with sensitivities at z,
+    iterations). Chord iterations with J while the residual halves, else J renewed."""
+    z = z_pred.copy()
+    previous = np.inf
+    for iteration in range(MAX_CORRECTOR + 1):
+        flow = problem.run(z, sensitivities=False)
+        R = np.append(problem.residual(z, flow, section), t @ (z - z_pred))
+        size = float(np.max(np.abs(R)))
+        if size <= options.tolerance:
+            final = problem.run(z, sensitivities=True)
+            return z, final, iteration
+        if iteration == MAX_CORRECTOR:
+            break
+        if size > 0.5 * previous:
+            J = problem.jacobian(problem.run(z, sensitivities=True), section)
+        previous = size
+        z = z - np.linalg.solve(np.vstack([J, t]), R)
+    raise ShootingError(f"the corrector did not converge in {MAX_CORRECTOR} iterations (residual {size:.3g})")
+
+
+def _flags(system, trajectory) -> dict:
+    f = getattr(system, "flags", None)
+    return dict(f(trajectory)) if f is not None else {}
+
+
+def _make_point(problem, z, flow, iterations, section, previous_tangent) -> _Point:
+    x, T, V = problem.unpack(z)
+    residual = float(np.max(np.abs(problem.residual(z, flow, section))))
+    orbit = orbit_from_flow(x, T, V, problem.options.steps, flow, iterations, residual)
+    J = problem.jacobian(flow, section)
+    t = _Problem.tangent(J, previous_tangent)
+    return _Point(z, orbit, problem.system.amplitude(flow.trajectory), t, J, _flags(problem.system, flow.trajectory))
+
+
+def _step(problem, point: _Point, ds: float):
+    """One predictor–corrector step of length ds from point; returns (_Point, iterations)."""
+    x, T, V = problem.unpack(point.z)
+    section = _phase(problem.system, x, V)
+    z_pred = point.z + ds * point.tangent
+    z, flow, iterations = _correct(problem, z_pred, point.tangent, problem.with_section(point.J, section), section,
+                                   problem.options)
+    new = _make_point(problem, z, flow, iterations, section, point.tangent)
+    if new.tangent @ point.tangent < MAX_TURN:
+        raise ShootingError(f"the tangent turned by {np.degrees(np.arccos(np.clip(new.tangent @ point.tangent, -1, 1))):.0f}°")
+    return new, iterations
+
+
+def _outside(orbit: Orbit) -> np.ndarray:
+    return orbit.multipliers[np.abs(orbit.multipliers) > 1 + UNIT_CIRCLE]
+
+
+def _crossing(a: Orbit, b: Orbit) -> tuple[str, Callable[[Orbit], float]] | None:
+    """The kind of a change in the unstable multipliers between orbits a and b and its test function."""
+    ua, ub = _outside(a), _outside(b)
+    if ua.size == ub.size:
+        return None
+    more = ub if ub.size > ua.size else ua          # the multipliers outside on the more unstable side
+    fewer = ua if more is ub else ub
+    crossed = [m for m in more if not np.any(np.abs(fewer - m) < 1e-9 + 0.3 * abs(m))] or list(more)
+    mu = min(crossed, key=lambda m: abs(abs(m) - 1.0))
+    if abs(mu.imag) > 1e-6 * abs(mu):
+        kind = "neimark-sacker"
+    elif mu.real < 0:
+        kind = "period-doubling"
+    else:
+        kind = "branch-point"
+    sign = np.sign(mu.real) if kind != "neimark-sacker" else None
+
+    def test(orbit: Orbit) -> float:
+        m = orbit.multipliers
+        if kind == "neimark-sacker":
+            m = m[np.abs(m.imag) > 1e-6 * np.abs(m)]
+        else:
+            m = m[(np.abs(m.imag) <= 1e-6 * np.abs(m)) & (np.sign(m.real) == sign)]
+        return float(np.abs(m[np.argmin(np.abs(np.abs(m) - 1.0))]) - 1.0) if m.size else np.nan
+    return kind, test
+
+
+def _locate(problem, before: _Point, after: _Point, ds: float, kind: str, test, index: int) -> SpecialPoint:
+    """Secant on test(point) = 0 between before (at 0) and after (at ds), re-stepping from before."""
+    s0, g0 = 0.0, test(before)
+    s1, g1 = ds, test(after)
+    best = after
+    converged = False
+    for _ in range(REFINE_ITERATIONS):
+        if not (np.isfinite(g0) and np.isfinite(g1)) or g1 == g0:
+            break
+        s = s1 - g1 * (s1 - s0) / (g1 - g0)
+        if not (min(0.0, ds) < s < max(0.0, ds)) and not np.isclose(s, 0.0):
+            s = 0.5 * ds if s0 == 0.0 else 0.5 * (s0 + s1)
+        try:
+            trial, _ = _step(problem, before, s)
+        except (ShootingError, FlowError, np.linalg.LinAlgError):
+            break
+        moved = abs(trial.orbit.speed - best.orbit.speed)
+        best = trial
+        s0, g0, s1, g1 = s1, g1, s, test(trial)
+        if moved <= 1e-6 * abs(trial.orbit.speed):
+            converged = True
+            break
+    if converged:
+        V, A, f = best.orbit.speed, best.amplitude, best.orbit.frequency_hz
+    else:                    # interpolate the test function linearly between the bracket
+        ga, gb = test(before), test(after)
+        w = ga / (ga - gb) if np.isfinite(ga) and np.isfinite(gb) and ga != gb else 0.5
+        w = min(max(w, 0.0), 1.0)
+        V = (1 - w) * before.orbit.speed + w * after.orbit.speed
+        A = (1 - w) * before.amplitude + w * after.amplitude
+        f = (1 - w) * before.orbit.frequency_hz + w * after.orbit.frequency_hz
+    return SpecialPoint(kind, V, A, f, (before.orbit.speed, after.orbit.speed), converged, index)
+
+
+def _speed_component(problem):
+    return lambda point: float(point.tangent[problem.n + 1])
+
+
+def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch: Branch,
+         on_orbit: Callable[[Orbit, float, int], None] | None, progress) -> Branch:
+    def record(point: _Point):
+        branch.orbits.append(point.orbit)
+        branch.amplitudes.append(point.amplitude)
+        if on_orbit is not None:
+            on_orbit(point.orbit, point.amplitude, len(branch.orbits) - 1)
+        if progress is not None:
+            progress(point.orbit, point.amplitude)
+
+    record(first)
+    point, ds = first, options.ds
+    lo, hi = options.speed_range
+    while True:
+        if len(branch.orbits) >= options.max_points:
+            branch.end_reason = f"max_points = {options.max_points} reached"
+            break
+        try:
+            new, iterations = _step(problem, point, ds)
+        except FlowError as error:
+            if ds / 2 < options.ds_min:
+                branch.end_reason = f"the system refused the orbit: {error}"
+                break
+            ds /= 2
+            continue
+        except (ShootingError, np.linalg.LinAlgError) as error:
+            if ds / 2 < options.ds_min:
+                branch.end_reason = f"the step fell below ds_min = {options.ds_min:g}: {error}"
+                break
+            ds /= 2
+            continue
+        index = len(branch.orbits) - 1
+        tv = _speed_component(problem)
+        if np.sign(tv(new)) != np.sign(tv(point)) and tv(point) != 0:
+            branch.points.append(_locate(problem, point, new, ds, "fold", tv, index))
+        crossing = _crossing(point.orbit, new.orbit)
+        if crossing is not None:
+            kind, test = crossing
+            if kind == "branch-point" and branch.points and branch.points[-1].kind == "fold" \
+                    and branch.points[-1].index == index:
+                pass                           # the multiplier through +1 is the fold's own
+            else:
+                branch.points.append(_locate(problem, point, new, ds, kind, test, index))
+        for name in sorted(set(point.flags) | set(new.flags)):
+            was, now = bool(point.flags.get(name)), bool(new.flags.get(name))
+            if was != now:
+                V = 0.5 * (point.orbit.speed + new.orbit.speed)
+                branch.points.append(SpecialPoint(f"{name} {'starts' if now else 'ends'}", V,
+                                                  0.5 * (point.amplitude + new.amplitude),
+                                                  0.5 * (point.orbit.frequency_hz + new.orbit.frequency_hz),
+                                                  (point.orbit.speed, new.orbit.speed), False, index))
+        record(new)
+        point = new
+        if new.amplitude < options.amplitude_min:
+            branch.points.append(SpecialPoint("hopf", new.orbit.speed, new.amplitude, new.orbit.frequency_hz,
+                                              (new.orbit.speed, new.orbit.speed), False, index + 1,
+                                              "the branch returned to the equilibrium"))
+            branch.end_reason = f"amplitude below amplitude_min = {options.amplitude_min:g} (a Hopf point)"
+            break
+        if not lo <= new.orbit.speed <= hi:
+            branch.end_reason = f"speed {new.orbit.speed:.6g} left the range [{lo:g}, {hi:g}]"
+            break
+        if iterations <= 3:
+            ds = min(ds * 1.5, options.ds_max)
+        elif iterations > 5:
+            ds = max(ds / 2, options.ds_min)
+    if branch.points or branch.end_reason:
+        last = branch.orbits[-1]
+        branch.points.append(SpecialPoint("end", last.speed, branch.amplitudes[-1], last.frequency_hz,
+                                          (last.speed, last.speed), True, len(branch.orbits) - 1,
+                                          branch.end_reason))
+    return branch
+
+
+def continue_branch(system: System, orbit: Orbit, *, direction: float = 1.0,
+                    options: ContinuationOptions = ContinuationOptions(),
+                    on_orbit: Callable[[Orbit, float, int], None] | None = None, progress=None) -> Branch:
+    """The branch through a converged ``orbit`` (shooting.periodic_orbit), followed first in the
+    direction of increasing speed (direction > 0) or decreasing (< 0). on_orbit(orbit, amplitude,
+    index) is called on each orbit as it is computed; progress(orbit, amplitude) likewise."""
+    problem = _Problem(system, options, orbit.period, orbit.speed)
+    z = problem.pack(orbit.x0, orbit.period, orbit.speed)
+    section = _phase(system, orbit.x0, orbit.speed)
+    flow = problem.run(z, sensitivities=True)
+    guess = np.zeros(problem.n + 2)
+    guess[-1] = np.sign(direction) or 1.0
+    point = _make_point(problem, z, flow, orbit.iterations, section, guess)
+    return _run(problem, point, options, Branch(), on_orbit, progress)
+
+
+def branch_from_hopf(system: System, x_eq, speed: float, vector, omega: float, epsilon: float, *,
+                     options: ContinuationOptions = ContinuationOptions(),
+                     on_orbit: Callable[[Orbit, float, int], None] | None = None, progress=None) -> Branch:
+    """The branch born at the Hopf point (x_eq, speed) whose critical eigenvector is ``vector``
+    (eigenvalue ±iω, ω in rad/s): the first orbit solves the arclength condition from the prediction
+    x_eq + ε·Re v/max|Re v|, T = 2π/ω with V free, and the branch is followed away from the
+    equilibrium (amplitude growing). The branch starts with a ``hopf`` point at the given speed."""
+    from stability.numerics.orbits.shooting import hopf_start
+    x0, T0 = hopf_start(x_eq, vector, omega, epsilon)
+    problem = _Problem(system, options, T0, speed)
+    z_pred = problem.pack(x0, T0, speed)
+    t0 = problem.pack(x0 - np.asarray(x_eq, dtype=float), 0.0, 0.0)
+    t0 /= np.linalg.norm(t0)
+    section = _phase(system, x0, speed)
+    flow = problem.run(z_pred, sensitivities=True)
+    J = problem.jacobian(flow, section)
+    z, flow, iterations = _correct(problem, z_pred, t0, J, section, options)
+    first = _make_point(problem, z, flow, iterations, section, t0)
+    f0 = omega / (2 * np.pi)
+    branch = Branch(points=[SpecialPoint("hopf", float(speed), 0.0, f0, (float(speed), float(speed)), True, -1,
+                                         "the linearization's Hopf point (start)")])
+    return _run(problem, first, options, branch, on_orbit, progress)

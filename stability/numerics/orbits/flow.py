@@ -1,0 +1,134 @@
+"""The implicit trapezoidal rule x_{k+1} = x_k + h/2·(F(x_k) + F(x_{k+1})) at a fixed step, and the
+exact derivatives of its discrete map.
+
+Each step is solved by simplified Newton with the matrix I − h/2·J at the step's start, to
+``tolerance`` × the system's scale in the residual. With ``sensitivities`` the derivatives of the
+end state are propagated with the step (the discrete variational equations, exact for the discrete
+map up to the Jacobian's own accuracy):
+
+    (I − h/2·J_{k+1})·Φ_{k+1} = (I + h/2·J_k)·Φ_k                        Φ = ∂x/∂x_0 (the monodromy at the end)
+    (I − h/2·J_{k+1})·s_{k+1} = (I + h/2·J_k)·s_k + (F_k + F_{k+1})/(2N)   s = ∂x/∂T, the duration T = N·h
+    (I − h/2·J_{k+1})·p_{k+1} = (I + h/2·J_k)·p_k + h/2·(F_V,k + F_V,k+1)  p = ∂x/∂V
+
+with F_V = ∂F/∂V by central differences (relative step SPEED_STEP). The matrix of the step's end is
+the next step's Newton matrix, so its LU factors serve both.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from stability.numerics.orbits.system import System
+
+__all__ = ["Flow", "FlowError", "trapezoidal", "TOLERANCE", "MAX_ITERATIONS", "SPEED_STEP"]
+
+TOLERANCE = 1e-11       # a step's Newton residual, relative to the system's scale
+MAX_ITERATIONS = 12     # simplified-Newton iterations per step before the Jacobian is renewed (then fails)
+SPEED_STEP = 1e-6       # relative step of ∂F/∂V
+
+
+class FlowError(RuntimeError):
+    """A step did not converge, or the system refused a state (its message says which)."""
+
+
+@dataclass
+class Flow:
+    """A trapezoidal run: samples (N + 1, n) at times k·h; with sensitivities the monodromy (n, n),
+    ∂x_N/∂T and ∂x_N/∂V (n,), and F at both ends. ``rhs_calls`` and ``jacobian_calls`` count the work."""
+
+    trajectory: np.ndarray
+    step: float
+    monodromy: np.ndarray | None
+    d_period: np.ndarray | None
+    d_speed: np.ndarray | None
+    rhs_start: np.ndarray
+    rhs_end: np.ndarray
+    rhs_calls: int
+    jacobian_calls: int
+    newton_iterations: int
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.trajectory[-1]
+
+
+def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *, sensitivities: bool = False,
+                tolerance: float = TOLERANCE) -> Flow:
+    """Integrate ẋ = F(x, speed) from x0 over ``duration`` in ``steps`` equal steps (module doc)."""
+    if not (isinstance(steps, (int, np.integer)) and steps > 0):
+        raise ValueError(f"steps = {steps!r}: must be an integer > 0")
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration = {duration!r}: must be a finite number > 0")
+    n, h = system.dimension, duration / steps
+    x = np.array(x0, dtype=float)
+    if x.shape != (n,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0: must be {n} finite numbers")
+    atol = tolerance * system.scale
+    eye = np.eye(n)
+    calls = {"rhs": 0, "jac": 0}
+
+    def rhs(y):
+        calls["rhs"] += 1
+        f = system.rhs(y, speed)
+        if not np.all(np.isfinite(f)):
+            raise FlowError(f"the right-hand side is not finite at t = {k * h:.6g}")
+        return f
+
+    def jac(y):
+        calls["jac"] += 1
+        return system.jacobian(y, speed)
+
+    def rhs_speed(y):
+        dv = SPEED_STEP * max(abs(speed), 1.0)
+        calls["rhs"] += 2
+        return (system.rhs(y, speed + dv) - system.rhs(y, speed - dv)) / (2 * dv)
+
+    k = 0
+    F0 = rhs(x)
+    f_start = F0
+    J0 = jac(x)
+    lu = scipy.linalg.lu_factor(eye - h / 2 * J0)
+    fresh = True              # lu belongs to the Jacobian at the current step's start
+    out = np.empty((steps + 1, n))
+    out[0] = x
+    if sensitivities:
+        Phi, s, p = eye.copy(), np.zeros(n), np.zeros(n)
+        FV0 = rhs_speed(x)
+    iterations = 0
+    for k in range(steps):
+        x1 = x + h * F0
+        for it in range(2 * MAX_ITERATIONS + 1):
+            F1 = rhs(x1)
+            G = x1 - x - h / 2 * (F0 + F1)
+            if np.all(np.abs(G) <= atol):
+                break
+            if it == MAX_ITERATIONS:
+                if fresh:
+                    raise FlowError(f"the trapezoidal step at t = {k * h:.6g} did not converge in {MAX_ITERATIONS} "
+                                    f"Newton iterations (step {h:.3g}): a smaller step is needed")
+                J0 = jac(x)
+                lu, fresh = scipy.linalg.lu_factor(eye - h / 2 * J0), True
+            x1 = x1 - scipy.linalg.lu_solve(lu, G)
+        else:
+            raise FlowError(f"the trapezoidal step at t = {k * h:.6g} did not converge (step {h:.3g})")
+        iterations += it
+        if sensitivities:
+            J1 = jac(x1)
+            lu1 = scipy.linalg.lu_factor(eye - h / 2 * J1)
+            B = eye + h / 2 * J0
+            FV1 = rhs_speed(x1)
+            rhs_columns = np.column_stack([B @ Phi, B @ s + (F0 + F1) / (2 * steps), B @ p + h / 2 * (FV0 + FV1)])
+            solved = scipy.linalg.lu_solve(lu1, rhs_columns)
+            Phi, s, p = solved[:, :n], solved[:, n], solved[:, n + 1]
+            J0, lu, FV0, fresh = J1, lu1, FV1, True
+        elif it > 3:          # plain integration: renew the Newton matrix when it converges slowly
+            J0 = jac(x1)
+            lu, fresh = scipy.linalg.lu_factor(eye - h / 2 * J0), True
+        else:
+            fresh = False
+        x, F0 = x1, F1
+        out[k + 1] = x
+    return Flow(out, h, Phi if sensitivities else None, s if sensitivities else None, p if sensitivities else None,
+                f_start, F0, calls["rhs"], calls["jac"], iterations)
