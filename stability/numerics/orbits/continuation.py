@@ -7,10 +7,11 @@ the start). G(y) = (x_N − x0, c·(x0 − a)) has n + 1 rows and the n + 2 unkn
 
 * tangent t: the unit null vector of the scaled Jacobian, oriented along the previous one;
 * predictor z_p = z + ds·t; phase condition the section through x0 orthogonal to the flow there;
-* corrector: Newton on (G(z), t·(z − z_p)) = 0, the matrix reused from the previous orbit while it
-  contracts (chord), renewed otherwise; converged at every |r_i| ≤ tolerance·scale_i;
-* step control: ds × 1.5 after ≤ 3 iterations (up to ds_max), halved after a failure or a turn of
-  the tangent by more than MAX_TURN; the branch ends below ds_min.
+* corrector: Newton on (G(z), t·(z − z_p)) = 0, the matrix reused from the previous orbit while the
+  residual falls fast (chord), renewed otherwise; converged at every |r_i| ≤ tolerance·scale_i;
+* step control: ds × 1.5 after ≤ GROW_ITERATIONS iterations (up to ds_max), halved after more than
+  SHRINK_ITERATIONS, after a failure, a turn of the tangent by more than MAX_TURN or a correction
+  longer than MAX_CORRECTION·ds (a jump to another part of the branch); the branch ends below ds_min.
 
 Special points, each located by a secant on its test function along the branch (re-stepping from
 the orbit before it):
@@ -21,7 +22,8 @@ the orbit before it):
   through +1 without a fold;
 * the system's own flags (``system.flags(trajectory)`` → {name: bool}, optional): ``<name> starts``
   and ``<name> ends`` where one changes (bracketed only);
-* ``hopf``: the amplitude fell below ``amplitude_min`` (the branch returned to an equilibrium);
+* ``hopf``: the amplitude fell below ``amplitude_min`` (the branch returned to an equilibrium), or
+  the branch turned there (through the equilibrium, onto the same orbits half a period shifted);
 * ``end``: the speed range, max_points, the system refused a state, or the step fell below ds_min.
 """
 from __future__ import annotations
@@ -39,9 +41,15 @@ from stability.numerics.orbits.system import System
 __all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "branch_from_hopf", "MAX_TURN"]
 
 MAX_TURN = 0.8          # smallest t·t_prev accepted between consecutive tangents (cos ≈ 37°)
-MAX_CORRECTOR = 8       # corrector iterations before a step is retried with ds/2
+MAX_CORRECTION = 0.5    # largest |z − z_p| accepted, × ds: a corrector that went further may have jumped branches
+MAX_CORRECTOR = 10      # corrector iterations before a step is retried with ds/2
+CHORD_CONTRACTION = 0.2 # a chord iteration that reduces the residual less than this renews the matrix
 REFINE_ITERATIONS = 4   # secant steps locating a special point
+GROW_ITERATIONS = 4     # a step whose corrector took at most this many iterations: the next ds × 1.5
+SHRINK_ITERATIONS = 6   # more than this: the next ds / 2
 UNIT_CIRCLE = 1e-6      # |μ| − 1 beyond which a multiplier counts as outside the unit circle
+NEAR_ONE = 0.02         # a multiplier crossing within this of +1 belongs to a fold when there is one
+FOLD_NOISE = 1e-5       # two opposite folds closer than this × V are the noise of a flat branch: dropped
 
 
 @dataclass(frozen=True)
@@ -232,20 +240,22 @@ class _Point:
 
 def _correct(problem: _Problem, z_pred, t, J, section: Section, options: ContinuationOptions):
     """Newton from z_pred on (G, t·(z − z_pred)) = 0; returns (z, flow with sensitivities at z,
-    iterations). Chord iterations with J while the residual halves, else J renewed."""
+    iterations). Chord iterations with J while the residual falls by CHORD_CONTRACTION, else J renewed."""
     z = z_pred.copy()
-    previous = np.inf
+    previous, renew = np.inf, False
     for iteration in range(MAX_CORRECTOR + 1):
-        flow = problem.run(z, sensitivities=False)
+        flow = problem.run(z, sensitivities=renew)
         R = np.append(problem.residual(z, flow, section), t @ (z - z_pred))
         size = float(np.max(np.abs(R)))
         if size <= options.tolerance:
-            final = problem.run(z, sensitivities=True)
-            return z, final, iteration
+            return z, flow if flow.monodromy is not None else problem.run(z, sensitivities=True), iteration
         if iteration == MAX_CORRECTOR:
             break
-        if size > 0.5 * previous:
-            J = problem.jacobian(problem.run(z, sensitivities=True), section)
+        if size > 4 * previous:
+            raise ShootingError(f"the corrector diverged (residual {previous:.3g} → {size:.3g})")
+        if renew:
+            J = problem.jacobian(flow, section)
+        renew = size > CHORD_CONTRACTION * previous      # this iteration contracted slowly: renew next
         previous = size
         z = z - np.linalg.solve(np.vstack([J, t]), R)
     raise ShootingError(f"the corrector did not converge in {MAX_CORRECTOR} iterations (residual {size:.3g})")
@@ -259,21 +269,24 @@ def _flags(system, trajectory) -> dict:
 def _make_point(problem, z, flow, iterations, section, previous_tangent) -> _Point:
     x, T, V = problem.unpack(z)
     residual = float(np.max(np.abs(problem.residual(z, flow, section))))
-    orbit = orbit_from_flow(x, T, V, problem.options.steps, flow, iterations, residual)
+    orbit = orbit_from_flow(x, T, V, problem.options.steps, flow, iterations, residual, problem.system.scale)
     J = problem.jacobian(flow, section)
     t = _Problem.tangent(J, previous_tangent)
     return _Point(z, orbit, problem.system.amplitude(flow.trajectory), t, J, _flags(problem.system, flow.trajectory))
 
 
-def _step(problem, point: _Point, ds: float):
-    """One predictor–corrector step of length ds from point; returns (_Point, iterations)."""
+def _step(problem, point: _Point, ds: float, guard: bool = True):
+    """One predictor–corrector step of length ds from point; returns (_Point, iterations). guard:
+    refuse a long correction and a sharp turn (module doc)."""
     x, T, V = problem.unpack(point.z)
     section = _phase(problem.system, x, V)
     z_pred = point.z + ds * point.tangent
     z, flow, iterations = _correct(problem, z_pred, point.tangent, problem.with_section(point.J, section), section,
                                    problem.options)
+    if guard and np.linalg.norm(z - z_pred) > MAX_CORRECTION * abs(ds):
+        raise ShootingError(f"the corrector moved {np.linalg.norm(z - z_pred) / abs(ds):.2f} × ds from the prediction")
     new = _make_point(problem, z, flow, iterations, section, point.tangent)
-    if new.tangent @ point.tangent < MAX_TURN:
+    if guard and new.tangent @ point.tangent < MAX_TURN:
         raise ShootingError(f"the tangent turned by {np.degrees(np.arccos(np.clip(new.tangent @ point.tangent, -1, 1))):.0f}°")
     return new, iterations
 
@@ -282,8 +295,9 @@ def _outside(orbit: Orbit) -> np.ndarray:
     return orbit.multipliers[np.abs(orbit.multipliers) > 1 + UNIT_CIRCLE]
 
 
-def _crossing(a: Orbit, b: Orbit) -> tuple[str, Callable[[Orbit], float]] | None:
-    """The kind of a change in the unstable multipliers between orbits a and b and its test function."""
+def _crossing(a: Orbit, b: Orbit) -> tuple[str, Callable[["_Point"], float]] | None:
+    """The kind of a change in the unstable multipliers between orbits a and b and its test function
+    (of a branch point)."""
     ua, ub = _outside(a), _outside(b)
     if ua.size == ub.size:
         return None
@@ -291,7 +305,9 @@ def _crossing(a: Orbit, b: Orbit) -> tuple[str, Callable[[Orbit], float]] | None
     fewer = ua if more is ub else ub
     crossed = [m for m in more if not np.any(np.abs(fewer - m) < 1e-9 + 0.3 * abs(m))] or list(more)
     mu = min(crossed, key=lambda m: abs(abs(m) - 1.0))
-    if abs(mu.imag) > 1e-6 * abs(mu):
+    if abs(mu - 1.0) < NEAR_ONE:       # also a pair split off +1 by the error at a fold (Jordan block)
+        kind = "branch-point"
+    elif abs(mu.imag) > 1e-6 * abs(mu):
         kind = "neimark-sacker"
     elif mu.real < 0:
         kind = "period-doubling"
@@ -299,8 +315,8 @@ def _crossing(a: Orbit, b: Orbit) -> tuple[str, Callable[[Orbit], float]] | None
         kind = "branch-point"
     sign = np.sign(mu.real) if kind != "neimark-sacker" else None
 
-    def test(orbit: Orbit) -> float:
-        m = orbit.multipliers
+    def test(point: "_Point") -> float:
+        m = point.orbit.multipliers
         if kind == "neimark-sacker":
             m = m[np.abs(m.imag) > 1e-6 * np.abs(m)]
         else:
@@ -322,7 +338,7 @@ def _locate(problem, before: _Point, after: _Point, ds: float, kind: str, test, 
         if not (min(0.0, ds) < s < max(0.0, ds)) and not np.isclose(s, 0.0):
             s = 0.5 * ds if s0 == 0.0 else 0.5 * (s0 + s1)
         try:
-            trial, _ = _step(problem, before, s)
+            trial, _ = _step(problem, before, s, guard=False)
         except (ShootingError, FlowError, np.linalg.LinAlgError):
             break
         moved = abs(trial.orbit.speed - best.orbit.speed)
@@ -381,15 +397,23 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         index = len(branch.orbits) - 1
         tv = _speed_component(problem)
         if np.sign(tv(new)) != np.sign(tv(point)) and tv(point) != 0:
-            branch.points.append(_locate(problem, point, new, ds, "fold", tv, index))
+            fold = _locate(problem, point, new, ds, "fold", tv, index)
+            last = next((p for p in reversed(branch.points) if p.kind == "fold"), None)
+            if fold.amplitude < options.amplitude_min:     # through the equilibrium: a Hopf point
+                fold.kind, fold.note = "hopf", "the branch returned to the equilibrium"
+                branch.points.append(fold)
+                branch.end_reason = f"amplitude below amplitude_min = {options.amplitude_min:g} (a Hopf point)"
+                break
+            if last is not None and last.index >= index - 2 and abs(last.speed - fold.speed) <= FOLD_NOISE * abs(fold.speed):
+                branch.points.remove(last)     # a fold pair within the noise: no turn at all
+            else:
+                branch.points.append(fold)
         crossing = _crossing(point.orbit, new.orbit)
         if crossing is not None:
             kind, test = crossing
-            if kind == "branch-point" and branch.points and branch.points[-1].kind == "fold" \
-                    and branch.points[-1].index == index:
-                pass                           # the multiplier through +1 is the fold's own
-            else:
-                branch.points.append(_locate(problem, point, new, ds, kind, test, index))
+            near_fold = any(p.kind == "fold" and abs(p.index - index) <= 2 for p in branch.points)
+            if not (kind == "branch-point" and near_fold):    # the multiplier through +1 is the fold's own
+                branch.points.append(_locate(problem, point, new, ds, kind, lambda p: test(p), index))
         for name in sorted(set(point.flags) | set(new.flags)):
             was, now = bool(point.flags.get(name)), bool(new.flags.get(name))
             if was != now:
@@ -409,9 +433,9 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         if not lo <= new.orbit.speed <= hi:
             branch.end_reason = f"speed {new.orbit.speed:.6g} left the range [{lo:g}, {hi:g}]"
             break
-        if iterations <= 3:
+        if iterations <= GROW_ITERATIONS:
             ds = min(ds * 1.5, options.ds_max)
-        elif iterations > 5:
+        elif iterations > SHRINK_ITERATIONS:
             ds = max(ds / 2, options.ds_min)
     if branch.points or branch.end_reason:
         last = branch.orbits[-1]
@@ -442,10 +466,10 @@ def branch_from_hopf(system: System, x_eq, speed: float, vector, omega: float, e
                      on_orbit: Callable[[Orbit, float, int], None] | None = None, progress=None) -> Branch:
     """The branch born at the Hopf point (x_eq, speed) whose critical eigenvector is ``vector``
     (eigenvalue ±iω, ω in rad/s): the first orbit solves the arclength condition from the prediction
-    x_eq + ε·Re v/max|Re v|, T = 2π/ω with V free, and the branch is followed away from the
+    shooting.hopf_start (ε in units of the system's scale), T = 2π/ω with V free, and the branch is followed away from the
     equilibrium (amplitude growing). The branch starts with a ``hopf`` point at the given speed."""
     from stability.numerics.orbits.shooting import hopf_start
-    x0, T0 = hopf_start(x_eq, vector, omega, epsilon)
+    x0, T0 = hopf_start(x_eq, vector, omega, epsilon, system.scale)
     problem = _Problem(system, options, T0, speed)
     z_pred = problem.pack(x0, T0, speed)
     t0 = problem.pack(x0 - np.asarray(x_eq, dtype=float), 0.0, 0.0)

@@ -7,8 +7,11 @@ Newton on [[Φ − I, ∂x_N/∂T], [c, 0]]·(δx, δT) = −(r, c·(x0 − a)),
 map (flow.trapezoidal). Converged when every |r_i| ≤ tolerance·scale_i.
 
 Floquet multipliers: the eigenvalues of Φ at the converged orbit. One of them is the trivial
-multiplier 1 of an autonomous orbit; the one nearest to 1 is taken for it and its distance from 1
-(``trivial_error``) measures the orbit's accuracy (discretization aside). The orbit is stable when
+multiplier 1 of an autonomous orbit, the one whose eigenvector is the flow direction F(x0); its
+distance from 1 (``trivial_error``) measures the orbit's accuracy (the trapezoidal map is the exact
+flow of a nearby smooth field, so its orbits keep the multiplier 1 at any step). Near a fold the
+trivial and the fold's multiplier meet (a 2×2 Jordan block), and an error ε of Φ moves both by
+about √ε there. The orbit is stable when
 every other multiplier lies inside the unit circle.
 """
 from __future__ import annotations
@@ -91,16 +94,28 @@ class Orbit:
         return self.max_multiplier < 1.0
 
 
-def floquet(monodromy: np.ndarray) -> tuple[np.ndarray, float]:
-    """(nontrivial multipliers by decreasing modulus, |μ_trivial − 1|) of a monodromy matrix."""
-    mu = np.linalg.eigvals(monodromy)
-    k = int(np.argmin(np.abs(mu - 1.0)))
+def floquet(monodromy: np.ndarray, direction: np.ndarray | None = None,
+            scale: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """(nontrivial multipliers by decreasing modulus, |μ_trivial − 1|) of a monodromy matrix. The
+    trivial multiplier is the one whose eigenvector is most nearly parallel to ``direction`` (the
+    flow F(x0), in coordinates divided by ``scale``): with slow modes several multipliers lie near
+    1, and the nearest to 1 need not be the trivial one. Without a direction, the nearest to 1."""
+    if direction is None:
+        mu = np.linalg.eigvals(monodromy)
+        k = int(np.argmin(np.abs(mu - 1.0)))
+    else:
+        s = np.ones(len(monodromy)) if scale is None else np.asarray(scale, dtype=float)
+        mu, vectors = np.linalg.eig(monodromy / s[:, None] * s[None, :])     # similar: same multipliers
+        f = np.asarray(direction) / s
+        alignment = np.abs(vectors.conj().T @ f) / (np.linalg.norm(vectors, axis=0) * np.linalg.norm(f))
+        k = int(np.argmax(alignment))
     rest = np.delete(mu, k)
     return rest[np.argsort(-np.abs(rest), kind="stable")], float(abs(mu[k] - 1.0))
 
 
-def orbit_from_flow(x0, period, speed, steps, flow: Flow, iterations: int, residual: float) -> Orbit:
-    multipliers, trivial = floquet(flow.monodromy)
+def orbit_from_flow(x0, period, speed, steps, flow: Flow, iterations: int, residual: float,
+                    scale: np.ndarray | None = None) -> Orbit:
+    multipliers, trivial = floquet(flow.monodromy, flow.rhs_start, scale)
     return Orbit(np.array(x0, dtype=float), float(period), float(speed), steps, flow.trajectory, multipliers, trivial,
                  iterations, residual, flow.monodromy, flow.d_speed)
 
@@ -124,7 +139,7 @@ def periodic_orbit(system: System, x0, period: float, speed: float, *, steps: in
         size = float(np.max(np.abs(r) / system.scale))
         history.append(size)
         if size <= tolerance and abs(section(x)) <= tolerance * float(np.abs(section.normal) @ system.scale):
-            return orbit_from_flow(x, T, speed, steps, flow, iteration, size)
+            return orbit_from_flow(x, T, speed, steps, flow, iteration, size, system.scale)
         if iteration == max_newton:
             break
         A = np.zeros((n + 1, n + 1))
@@ -139,11 +154,12 @@ def periodic_orbit(system: System, x0, period: float, speed: float, *, steps: in
                         f"{history[0]:.3g} → {history[-1]:.3g} (relative to scale)")
 
 
-def hopf_start(x_eq, vector, omega: float, epsilon: float) -> tuple[np.ndarray, float]:
-    """A start on the small orbit near a Hopf point: x0 = x_eq + ε·Re(v)/max|Re v| (so the largest
-    component of the deviation is ε), T = 2π/ω; ``vector`` the critical eigenvector, ω its angular
-    frequency (rad/s)."""
+def hopf_start(x_eq, vector, omega: float, epsilon: float, scale=None) -> tuple[np.ndarray, float]:
+    """A start on the small orbit near a Hopf point: x0 = x_eq + ε·u, u = Re(v) normalised so that
+    max_i |u_i|/scale_i = 1 (scale default ones: the largest component of the deviation is ε×its
+    scale), T = 2π/ω; ``vector`` the critical eigenvector, ω its angular frequency (rad/s)."""
     v = np.asarray(vector)
-    v = v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))]))   # the largest component real
-    re = v.real / np.max(np.abs(v.real))
-    return np.asarray(x_eq, dtype=float) + epsilon * re, 2 * np.pi / omega
+    s = np.ones(v.size) if scale is None else np.asarray(scale, dtype=float)
+    v = v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v) / s)]))   # the largest scaled component real
+    u = v.real / np.max(np.abs(v.real) / s)
+    return np.asarray(x_eq, dtype=float) + epsilon * u, 2 * np.pi / omega

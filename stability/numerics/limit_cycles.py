@@ -1,0 +1,272 @@
+"""Limit cycles of a vehicle computed directly: the branches of periodic solutions in speed and the
+nonlinear critical speed they give (the ground truth that the linear estimates are judged by).
+
+* **Hopf points**: the sign changes of the real part of an oscillatory mode (0.05–40 Hz) of the
+  exact (local) linearization, refined by Brent's method on the Jacobian of the same first-order
+  system that the orbits integrate (stability.numerics.vehicle_system).
+* **Branches**: from each Hopf point (the critical eigenvector at HOPF_EPSILON of the state's scale)
+  and from each cycle that a constant-speed time integration settles on (Exudyn's own solver, a
+  flange start), followed by pseudo-arclength continuation in speed (stability.numerics.orbits) both
+  ways from a cycle, away from the equilibrium from a Hopf point.
+* **The nonlinear critical speed** is the lowest speed of a stable periodic solution on any branch
+  (at a fold that bounds a stable part, or at a supercritical Hopf point, or the lowest stable orbit
+  computed when the branch ended before turning); ``status`` says which, and ``service_speed`` the
+  lowest speed of a stable cycle in flange contact.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from vehicle.builder import BuiltVehicle
+
+from stability.numerics.equilibrium import KMH, continue_to
+from stability.numerics.linear import MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ
+from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, Orbit, ShootingError, branch_from_hopf,
+                                       continue_branch, periodic_orbit)
+from stability.numerics.vehicle_system import VehicleSystem
+
+__all__ = ["HopfPoint", "LimitCycles", "hopf_points", "hopf_branch", "cycle_branches", "limit_cycles", "orbit_row",
+           "finished",
+           "default_options", "HOPF_EPSILON", "STEPS_PER_PERIOD", "STATUSES"]
+
+HOPF_EPSILON = 0.03        # start amplitude off a Hopf point, in units of the state's scale (≈ 0.02 mm)
+STEPS_PER_PERIOD = 100     # trapezoidal steps per period of an orbit
+HOPF_XTOL = 1e-4           # m/s: Brent's tolerance on a Hopf speed
+STATUSES = ("found", "no_stable_cycle", "branch_unfinished")
+
+
+@dataclass
+class HopfPoint:
+    """A Hopf point of the linearization: speed (m/s), angular frequency ω (rad/s), whether the
+    mode becomes unstable (True) or stable (False) with rising speed, its eigenvector in the state
+    x and the equilibrium state there."""
+
+    speed: float
+    omega: float
+    destabilizing: bool
+    vector: np.ndarray = field(repr=False)
+    equilibrium: np.ndarray = field(repr=False)
+
+    @property
+    def frequency_hz(self) -> float:
+        return self.omega / (2 * math.pi)
+
+    def to_dict(self) -> dict:
+        return {"speed_kmh": self.speed * KMH, "frequency_hz": self.frequency_hz,
+                "becomes": "unstable" if self.destabilizing else "stable"}
+
+
+def _band(values: np.ndarray) -> np.ndarray:
+    f = values.imag / (2 * math.pi)
+    return np.flatnonzero((f > MIN_FREQUENCY_HZ) & (f < MAX_FREQUENCY_HZ))
+
+
+def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float = 2.0 / KMH) -> list[HopfPoint]:
+    """The Hopf points near the speeds ``crossings`` (m/s; e.g. CriticalSpeed.crossings), refined
+    within ± ``bracket`` on the system's own Jacobian: for each, the mode whose real part is nearest
+    to zero at the estimate is followed (by frequency) and its real part's zero found."""
+    built, U_y = system.built, system.U_y
+    points = []
+    for estimate in crossings:
+        def spectrum(V):
+            continue_to(built, V, U_y)
+            x = system.equilibrium_state()
+            values, vectors = np.linalg.eig(system.jacobian(x, V))
+            return values, vectors, x
+        values, _, _ = spectrum(estimate)
+        band = _band(values)
+        if band.size == 0:
+            continue
+        target = values[band[np.argmin(np.abs(values[band].real))]].imag
+
+        def real_part(V):
+            values, _, _ = spectrum(V)
+            b = _band(values)
+            return float(values[b[np.argmin(np.abs(values[b].imag - target))]].real)
+        lo, hi = estimate - bracket, estimate + bracket
+        g_lo, g_hi = real_part(lo), real_part(hi)
+        if g_lo * g_hi > 0:
+            continue
+        V = scipy.optimize.brentq(real_part, lo, hi, xtol=HOPF_XTOL)
+        values, vectors, x = spectrum(V)
+        b = _band(values)
+        k = b[np.argmin(np.abs(values[b].imag - target))]
+        points.append(HopfPoint(float(V), float(values[k].imag), g_hi > 0, vectors[:, k], x))
+    return points
+
+
+def default_options(speed_range_kmh: tuple[float, float], max_points: int = 40, steps: int = STEPS_PER_PERIOD
+                    ) -> ContinuationOptions:
+    """Continuation options for a vehicle: the speed in units of 1 m/s (3.6 km/h) against the state's
+    scale (1 mm), arclength steps 0.05 … 3 of those, shooting residual 1e-7 of the scale (1e-10 m)."""
+    lo, hi = speed_range_kmh
+    return ContinuationOptions(ds=0.3, ds_min=2e-3, ds_max=3.0, speed_range=(lo / KMH, hi / KMH), speed_scale=1.0,
+                               max_points=max_points, steps=steps, tolerance=1e-7, amplitude_min=0.005e-3)
+
+
+def hopf_branch(system: VehicleSystem, hopf: HopfPoint, options: ContinuationOptions, **callbacks) -> Branch:
+    """The branch born at a Hopf point (orbits.branch_from_hopf); callbacks: on_orbit, progress."""
+    continue_to(system.built, hopf.speed, system.U_y)
+    return branch_from_hopf(system, hopf.equilibrium, hopf.speed, hopf.vector, hopf.omega, HOPF_EPSILON,
+                            options=options, **callbacks)
+
+
+def cycle_branches(system: VehicleSystem, orbit: Orbit, options: ContinuationOptions, **callbacks) -> list[Branch]:
+    """The branch through a converged orbit, followed up and down in speed (two branches)."""
+    return [continue_branch(system, orbit, direction=d, options=options, **callbacks) for d in (+1.0, -1.0)]
+
+
+def cycle_from_state(system: VehicleSystem, q: np.ndarray, v: np.ndarray, frequency_hz: float, speed: float,
+                     steps: int = STEPS_PER_PERIOD) -> Orbit:
+    """The periodic orbit near a state of a settled time integration (ODE2 coordinates q, velocities
+    v, all of them) with its hunting frequency; ShootingError/FlowError when there is none."""
+    x = system.state_of(np.asarray(q)[system.free], np.asarray(v)[system.free])
+    return periodic_orbit(system, x, 1.0 / frequency_hz, speed, steps=steps, tolerance=1e-7)
+
+
+def orbit_row(system: VehicleSystem, orbit: Orbit, amplitude: float, branch: str, index: int) -> dict:
+    """One CSV/JSON row for an orbit (km/h, s, Hz, mm)."""
+    row = {"branch": branch, "index": index, "speed_kmh": orbit.speed * KMH, "period_s": orbit.period,
+           "frequency_hz": orbit.frequency_hz, "amplitude_mm": amplitude * 1e3}
+    described = system.describe(orbit.trajectory[:-1])
+    for name, d in described.items():
+        row[f"{name}_amplitude_mm"] = d["amplitude_mm"]
+        row[f"{name}_mean_mm"] = d["mean_mm"]
+    row["flange_contact"] = any(d["flange"] for d in described.values())
+    row["max_multiplier"] = orbit.max_multiplier
+    row["stable"] = orbit.stable
+    row["trivial_multiplier_error"] = orbit.trivial_error
+    return row
+
+
+@dataclass
+class LimitCycles:
+    """The branches of one operating point with their origins ('hopf 502.6 km/h', 'cycle 480 km/h
+    up'), the Hopf points, every orbit's row (orbit_row), the nonlinear critical speed (m/s, None when
+    no stable orbit was found), how it was found (``basis``), the lowest speed of a stable cycle in
+    flange contact (``service_speed``), the status (STATUSES) and the time taken."""
+
+    branches: list[Branch]
+    origins: list[str]
+    hopf: list[HopfPoint]
+    rows: list[dict]
+    speed: float | None
+    basis: str
+    service_speed: float | None
+    status: str
+    elapsed_s: float
+    warnings: list[str] = field(default_factory=list)
+
+    def special_points(self) -> list[dict]:
+        return [{**p.to_dict(), "speed_kmh": p.speed * KMH, "amplitude_mm": p.amplitude * 1e3, "branch": o}
+                for b, o in zip(self.branches, self.origins) for p in b.points]
+
+    def to_dict(self) -> dict:
+        def clean(d):
+            return {k: v for k, v in d.items() if k not in ("speed", "amplitude")}
+        return {"status": self.status,
+                "nonlinear_critical_speed_kmh": None if self.speed is None else self.speed * KMH,
+                "basis": self.basis,
+                "service_speed_kmh": None if self.service_speed is None else self.service_speed * KMH,
+                "hopf_points": [h.to_dict() for h in self.hopf],
+                "folds": [clean(p) for p in self.special_points() if p["kind"] == "fold"],
+                "special_points": [clean(p) for p in self.special_points()],
+                "branches": [{"origin": o, "end_reason": b.end_reason, "orbits": len(b.orbits)}
+                             for b, o in zip(self.branches, self.origins)],
+                "rows": self.rows, "warnings": self.warnings, "elapsed_s": self.elapsed_s}
+
+    def plot(self, ax=None, *, linear: dict | None = None, curves: dict | None = None):
+        """The bifurcation diagram (stability.app.plots.plot_limit_cycles); returns the axes."""
+        from stability.app.plots import plot_limit_cycles
+
+        return plot_limit_cycles(self, ax=ax, linear=linear, curves=curves)
+
+
+def finished(branch: Branch) -> bool:
+    """Whether a branch was followed to a natural end: back to an equilibrium (a Hopf point), out of
+    the speed range, or out of the contact table (the cycle reached flange climb)."""
+    reason = branch.end_reason
+    return reason.startswith(("amplitude below", "speed ")) or "left the contact table" in reason
+
+
+def _critical(branches: list[Branch], origins: list[str]) -> tuple[float | None, str, str]:
+    """(nonlinear critical speed, basis, status) from the branches (module doc): 'found' only when
+    every branch was followed to its end (``finished``), else 'branch_unfinished' (the speed is then
+    an upper bound: an unfinished branch may hold a stable orbit lower down)."""
+    best, basis = None, ""
+    for b, origin in zip(branches, origins):
+        v = b.lowest_stable_speed()
+        if v is None or (best is not None and v >= best):
+            continue
+        best = v
+        fold = next((p for p in b.special("fold") if abs(p.speed - v) <= 1e-9 * v), None)
+        if fold is not None:
+            basis = f"fold of the branch from {origin} at {fold.amplitude * 1e3:.3f} mm"
+        elif b.orbits and b.orbits[0].stable and origin.startswith("hopf") and abs(b.orbits[0].speed - v) <= 1e-9 * v:
+            basis = f"supercritical Hopf point ({origin}): the branch leaves it stable"
+        else:
+            basis = f"lowest stable orbit computed on the branch from {origin}"
+    open_ends = [f"{o} ({b.end_reason} at {b.speeds[-1] * KMH:.1f} km/h)" for b, o in zip(branches, origins)
+                 if not finished(b)]
+    if best is None:
+        return None, "no stable periodic solution on the branches computed", \
+            "no_stable_cycle" if not open_ends else "branch_unfinished"
+    if open_ends:
+        return best, basis + "; an upper bound: unfinished " + "; ".join(open_ends), "branch_unfinished"
+    return best, basis, "found"
+
+
+def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, speed_range_kmh: tuple[float, float],
+                 cycle_starts: list[tuple[float, tuple]] = (), max_points: int = 40, steps: int = STEPS_PER_PERIOD,
+                 on_row=None, progress=None, done: dict | None = None) -> LimitCycles:
+    """Branches from the Hopf points near ``crossings`` (m/s) and from ``cycle_starts`` ((speed,
+    (q, v, frequency_hz)) of settled time-integration cycles), each row passed to on_row(row) as
+    computed; progress(text) after each orbit; ``done``: {origin: (Branch, rows)} already computed
+    (resume: orbits.Branch.from_dict)."""
+    start = time.perf_counter()
+    system = VehicleSystem(built, U_y)
+    options = default_options(speed_range_kmh, max_points, steps)
+    hopf = hopf_points(system, list(crossings))
+    rows, branches, origins, warnings = [], [], [], []
+    done = dict(done or {})
+
+    def follow(origin, compute):
+        if origin in done:
+            branch, old_rows = done[origin]
+            rows.extend(old_rows)
+        else:
+            def on_orbit(orbit, amplitude, index):
+                row = orbit_row(system, orbit, amplitude, origin, index)
+                rows.append(row)
+                if on_row is not None:
+                    on_row(row)
+                if progress is not None:
+                    progress(f"{origin}: {orbit.speed * KMH:.1f} km/h, {amplitude * 1e3:.3f} mm")
+            try:
+                branch = compute(on_orbit)
+            except (ShootingError, FlowError) as exc:
+                warnings.append(f"no branch from {origin}: {exc}")
+                return
+        branches.append(branch)
+        origins.append(origin)
+
+    for h in hopf:
+        follow(f"hopf {h.speed * KMH:.1f} km/h", lambda cb, h=h: hopf_branch(system, h, options, on_orbit=cb))
+    for speed, (q, v, f) in cycle_starts:
+        try:
+            orbit = cycle_from_state(system, q, v, f, speed, steps)
+        except (ShootingError, FlowError) as exc:
+            warnings.append(f"the cycle of the time integration at {speed * KMH:.1f} km/h is no periodic orbit: {exc}")
+            continue
+        for d, name in ((+1.0, "up"), (-1.0, "down")):
+            follow(f"cycle {speed * KMH:.1f} km/h {name}",
+                   lambda cb, d=d, orbit=orbit: continue_branch(system, orbit, direction=d, options=options, on_orbit=cb))
+    v, basis, status = _critical(branches, origins)
+    service = [r["speed_kmh"] / KMH for r in rows if r["stable"] and r["flange_contact"]]
+    return LimitCycles(branches, origins, hopf, rows, v, basis, min(service) if service else None, status,
+                       time.perf_counter() - start, warnings)

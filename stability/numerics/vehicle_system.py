@@ -1,0 +1,189 @@
+"""A built vehicle as a first-order system ẋ = F(x, V) for the periodic-orbit machinery
+(stability.numerics.orbits): the same Exudyn system, force elements and contact table as the
+equilibrium and the time integration.
+
+State x = (q_m, q̇_m, q_d): the free coordinates with mass (m, rad), their velocities, and the
+massless damper nodes' coordinates (their velocities are not states). F is evaluated by Exudyn's
+own residual, M(q) q̈ = f(q, q̇) (``MainSolverImplicitSecondOrder.ComputeODE2RHS`` on the current
+configuration; the constrained coordinates stay at the values the system holds). The massless rows
+f_d = 0 are linear in q̇_d (linear dampers): q̇_d = −D_dd⁻¹ f_d(q, q̇_m, 0), with D = ∂f/∂q̇ constant in
+those rows, and f_m then takes its D_md q̇_d. The Jacobian comes from Exudyn's
+``ComputeJacobianODE2RHS`` (∂f/∂q, ∂f/∂q̇; the wheel–rail element's own analytic Jacobian) through
+stability.numerics.linear.state_matrix, the same reduction as the eigenvalues; the variation of M(q)
+with the small rotation angles times q̈ is left out (below 1e-4 of the stiffness terms in hunting).
+
+A state whose wheelset leaves the contact table raises FlowError (the orbit machinery ends the branch
+there with the reason).
+"""
+from __future__ import annotations
+
+import exudyn as exu
+import numpy as np
+
+from vehicle.builder import BuiltVehicle
+
+from stability.numerics.equilibrium import in_flange
+from stability.numerics.linear import state_matrix
+from stability.numerics.orbits import FlowError
+
+__all__ = ["VehicleSystem", "DISPLACEMENT_SCALE", "FREQUENCY_SCALE_HZ"]
+
+DISPLACEMENT_SCALE = 1e-3      # m or rad: the scale of a coordinate (tolerances are relative to it)
+FREQUENCY_SCALE_HZ = 4.0       # velocities are scaled by DISPLACEMENT_SCALE·2π·this
+
+
+class VehicleSystem:
+    """``built`` (a BuiltVehicle) at lateral air velocity U_y (m/s) as a System (module doc).
+    The constrained coordinates are those of the system's initial configuration."""
+
+    def __init__(self, built: BuiltVehicle, U_y: float = 0.0):
+        self.built, self.U_y = built, float(U_y)
+        mbs = built.mbs
+        self.free = built.ode2_indices()
+        massless = np.array([c.massless for c in built.coordinates])
+        self.m, self.d = np.flatnonzero(~massless), np.flatnonzero(massless)
+        nm, nd = self.m.size, self.d.size
+        self.dimension = 2 * nm + nd
+        labels = built.labels()
+        self.names = ([labels[i] for i in self.m] + [labels[i] + "_t" for i in self.m] + [labels[i] for i in self.d])
+        self.scale = np.concatenate([np.full(nm, DISPLACEMENT_SCALE),
+                                     np.full(nm, DISPLACEMENT_SCALE * 2 * np.pi * FREQUENCY_SCALE_HZ),
+                                     np.full(nd, DISPLACEMENT_SCALE)])
+        sd = mbs.systemData
+        self._q = np.array(sd.GetODE2Coordinates(exu.ConfigurationType.Initial))
+        self._v = np.zeros_like(self._q)
+        ss = exu.SimulationSettings()
+        ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
+        self.solver = exu.MainSolverImplicitSecondOrder()
+        self.solver.InitializeSolver(mbs, ss)
+        self._speed = None
+        self.wheelsets = list(built.wheel_rail)
+        self._elements = [built.wheel_rail[n] for n in self.wheelsets]
+        self._node_index = [mbs.GetNodeODE2Index(built.nodes[n]) for n in self.wheelsets]
+        self.onset = self._elements[0].table.flange_onset
+        # lateral shift y = −sin(h)·q_x + cos(h)·q_y of each wheelset node, from the state or the fixed q
+        column = {int(g): k for k, g in enumerate(self.free[self.m])}     # ODE2 index → state column
+        self._lateral = []
+        for e, i in zip(self._elements, self._node_index):
+            self._lateral.append([(-np.sin(e.heading), column.get(i), i), (np.cos(e.heading), column.get(i + 1), i + 1)])
+        self._y_lo = np.array([e.y_range[0] for e in self._elements])
+        self._y_hi = np.array([e.y_range[1] for e in self._elements])
+        self._mm = np.ix_(self.free[self.m], self.free[self.m])
+        self.set_speed(built.speed if "V" in mbs.variables else 1.0)
+        # the massless rows' damping, constant (linear dampers): ∂f_d/∂q̇_d and ∂f_m/∂q̇_d
+        D = self._jacobians(self.state_of(self._q[self.free], self._v[self.free]))[1]
+        self._D_dd = D[np.ix_(self.d, self.d)]
+        self._D_md = D[np.ix_(self.m, self.d)]
+
+    # --- the configuration ------------------------------------------------------------------------
+    def set_speed(self, V: float) -> None:
+        if V != self._speed:
+            self.built.set_operating_point(V, self.U_y)
+            self._speed = V
+
+    def state_of(self, q_free: np.ndarray, v_free: np.ndarray) -> np.ndarray:
+        """x from the free coordinates and velocities (the massless nodes' velocities dropped)."""
+        return np.concatenate([q_free[self.m], v_free[self.m], q_free[self.d]])
+
+    def equilibrium_state(self) -> np.ndarray:
+        """x of the equilibrium that the built system holds in its initial configuration."""
+        q = np.array(self.built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
+        return self.state_of(q[self.free], np.zeros(self.free.size))
+
+    def ode2_state(self, x: np.ndarray, V: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, q̇, q̈) of all ODE2 coordinates at state x and speed V (m/s): a start for Exudyn's
+        time integration (the massless nodes' q̈ is 0; it is not used)."""
+        x = np.asarray(x, dtype=float)
+        f = self.rhs(x, V)
+        nm = self.m.size
+        q, v, a = self._q.copy(), self._v.copy(), np.zeros_like(self._q)
+        q[self.free[self.m]], q[self.free[self.d]] = x[:nm], x[2 * nm:]
+        v[self.free[self.m]], v[self.free[self.d]] = x[nm:2 * nm], f[2 * nm:]
+        a[self.free[self.m]] = f[nm:2 * nm]
+        return q, v, a
+
+    def _set(self, x: np.ndarray, v_d: np.ndarray | None) -> None:
+        nm = self.m.size
+        q, v = self._q, self._v
+        q[self.free[self.m]] = x[:nm]
+        q[self.free[self.d]] = x[2 * nm:]
+        v[self.free[self.m]] = x[nm:2 * nm]
+        v[self.free[self.d]] = 0.0 if v_d is None else v_d
+        sd, current = self.built.mbs.systemData, exu.ConfigurationType.Current
+        sd.SetODE2Coordinates(q, current)
+        sd.SetODE2Coordinates_t(v, current)
+
+    def _residual(self) -> np.ndarray:
+        self.solver.ComputeODE2RHS(self.built.mbs)
+        return np.asarray(self.solver.GetSystemResidual())[:self._q.size][self.free]
+
+    def _check_table(self, x: np.ndarray) -> None:
+        y = self.lateral(x)
+        if np.all((self._y_lo <= y) & (y <= self._y_hi)):
+            return
+        j = int(np.argmax((y < self._y_lo) | (y > self._y_hi)))
+        raise FlowError(f"{self.wheelsets[j]}'s lateral shift {y[j] * 1e3:.2f} mm left the contact table "
+                        f"({self._y_lo[j] * 1e3:.1f} … {self._y_hi[j] * 1e3:.1f} mm)")
+
+    # --- the System interface ---------------------------------------------------------------------
+    def _forces(self, x: np.ndarray, V: float):
+        """(f_m with the massless nodes' damping, q̇_d) at x."""
+        self.set_speed(V)
+        self._check_table(x)
+        self._set(x, None)
+        f = self._residual()
+        v_d = -np.linalg.solve(self._D_dd, f[self.d])
+        return f[self.m] + self._D_md @ v_d, v_d
+
+    def mass_matrix(self) -> np.ndarray:
+        """M_mm at the current configuration."""
+        self.solver.ComputeMassMatrix(self.built.mbs)
+        M = np.asarray(self.solver.GetSystemMassMatrix())
+        return M[self._mm]
+
+    def rhs(self, x: np.ndarray, V: float) -> np.ndarray:
+        f_m, v_d = self._forces(np.asarray(x, dtype=float), V)
+        nm = self.m.size
+        return np.concatenate([x[nm:2 * nm], np.linalg.solve(self.mass_matrix(), f_m), v_d])
+
+    def _jacobians(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(∂f/∂q, ∂f/∂q̇) over the free coordinates at the configuration set."""
+        n, mbs, free = self._q.size, self.built.mbs, self.free
+        out = []
+        for a, b in ((1.0, 0.0), (0.0, 1.0)):
+            self.solver.ComputeJacobianODE2RHS(mbs, a, b, 0.0)
+            out.append(np.asarray(self.solver.GetSystemJacobian())[:n, :n][np.ix_(free, free)])
+        return out[0], out[1]
+
+    def jacobian(self, x: np.ndarray, V: float) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        _, v_d = self._forces(x, V)
+        self._set(x, v_d)
+        K, D = self._jacobians(x)
+        M = np.zeros((self.free.size, self.free.size))
+        M[np.ix_(self.m, self.m)] = self.mass_matrix()
+        return state_matrix(M, -D, -K, self.d)
+
+    # --- what a branch reports --------------------------------------------------------------------
+    def lateral(self, x: np.ndarray) -> np.ndarray:
+        """Each wheelset's lateral shift in its track frame (m) at a state (wheelsets,) or along a
+        trajectory (samples × wheelsets)."""
+        x = np.asarray(x)
+        return np.stack([sum(c * (x[..., k] if k is not None else self._q[i]) for c, k, i in terms)
+                         for terms in self._lateral], axis=-1)
+
+    def amplitude(self, trajectory: np.ndarray) -> float:
+        """The largest wheelset amplitude (half peak-to-peak of the lateral shift), m."""
+        return float(np.max(np.ptp(self.lateral(trajectory), axis=0)) / 2)
+
+    def flags(self, trajectory: np.ndarray) -> dict:
+        """{'flange contact': whether a wheelset reaches the flange on the orbit}."""
+        y = self.lateral(trajectory)
+        return {"flange contact": bool(any(in_flange(v, self.onset) for v in (y.min(), y.max())))}
+
+    def describe(self, trajectory: np.ndarray) -> dict:
+        """Per wheelset its amplitude and mean lateral shift (mm) and whether it reaches the flange."""
+        y = self.lateral(trajectory)
+        return {name: {"amplitude_mm": float(np.ptp(y[:, j]) / 2e-3), "mean_mm": float(y[:, j].mean() * 1e3),
+                       "flange": bool(in_flange(y[:, j].min(), self.onset) or in_flange(y[:, j].max(), self.onset))}
+                for j, name in enumerate(self.wheelsets)}
