@@ -24,6 +24,7 @@ COMMAND_MODULES = [
     "critical-speed",
     "amplitude",
     "nonlinear",
+    "limit-cycles",
     "root-locus",
     "mode",
     "sweep",

@@ -18,7 +18,7 @@ from matplotlib.patches import Patch
 __all__ = ["SPEED_LABEL", "VCR_LABEL", "CENSORED_MARKERS", "CENSORED_LABELS", "plot_max_real",
            "plot_root_locus", "plot_critical_speed_map", "plot_percent_change", "plot_mode_shape",
            "plot_mode_phasors", "plot_mode_time_history", "plot_modulus_change", "plot_grouped_bars",
-           "plot_doe_ranges", "plot_level_means", "plot_bifurcation", "plot_en14363"]
+           "plot_doe_ranges", "plot_level_means", "plot_bifurcation", "plot_en14363", "plot_limit_cycles"]
 
 SPEED_LABEL = "speed (km/h)"
 VCR_LABEL = "critical speed (km/h)"
@@ -465,4 +465,30 @@ def plot_en14363(speeds, series: Mapping[str, Sequence], limit: float, ax=None, 
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
+    return fig, ax
+
+
+def plot_limit_cycles(result, ax=None, *, linear: Mapping[str, float] | None = None,
+                      curves: Mapping[str, tuple] | None = None, ramps: Mapping[str, tuple] | None = None):
+    """Bifurcation diagram of computed periodic solutions (stability.numerics.limit_cycles.LimitCycles):
+    each branch's largest wheelset amplitude (mm) against speed (km/h), stable solid, unstable
+    dashed; folds (▽) and Hopf points (○) marked with their speeds; the nonlinear critical speed
+    (★); linear speeds, describing-function curves and ramps as plot_bifurcation draws them."""
+    from stability.numerics.equilibrium import KMH
+
+    fig, ax = plot_bifurcation(ramps or {}, ax=ax, curves=curves, linear=linear)
+    for i, (branch, origin) in enumerate(zip(result.branches, result.origins)):
+        branch.plot(ax, speed_factor=KMH, amplitude_factor=1e3, label=f"periodic solutions from {origin}",
+                    color=f"C{i % 3}")
+    for p in (p for b in result.branches for p in b.points if p.kind in ("fold", "hopf")):
+        ax.annotate(f"{p.speed * KMH:.1f}", (p.speed * KMH, p.amplitude * 1e3), textcoords="offset points",
+                    xytext=(4, -10 if p.kind == "fold" else 4), fontsize=7)
+    if result.speed is not None:
+        ax.axvline(result.speed * KMH, color="k", lw=0.8,
+                   label=f"nonlinear critical speed {result.speed * KMH:.1f} km/h ({result.status})")
+    ax.plot([], [], "k-", label="stable")
+    ax.plot([], [], "k--", label="unstable")
+    ax.plot([], [], "kv", mfc="none", label="fold")
+    ax.plot([], [], "ko", mfc="none", label="Hopf point")
+    ax.legend(fontsize=7)
     return fig, ax

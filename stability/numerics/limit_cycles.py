@@ -184,7 +184,7 @@ class LimitCycles:
         """The bifurcation diagram (stability.app.plots.plot_limit_cycles); returns the axes."""
         from stability.app.plots import plot_limit_cycles
 
-        return plot_limit_cycles(self, ax=ax, linear=linear, curves=curves)
+        return plot_limit_cycles(self, ax=ax, linear=linear, curves=curves)[1]
 
 
 def finished(branch: Branch) -> bool:
@@ -221,13 +221,30 @@ def _critical(branches: list[Branch], origins: list[str]) -> tuple[float | None,
     return best, basis, "found"
 
 
+ON_BRANCH = 0.01     # an orbit within this relative amplitude of a branch's orbit at the same speed lies on it
+
+
+def _on_branch(branches: list[Branch], origins: list[str], speed: float, amplitude: float) -> str | None:
+    """The origin of a branch through (speed, amplitude) (linear interpolation between its orbits)."""
+    for b, origin in zip(branches, origins):
+        V, A = b.speeds, np.asarray(b.amplitudes)
+        for i in range(len(V) - 1):
+            lo, hi = sorted((V[i], V[i + 1]))
+            if lo <= speed <= hi and hi > lo:
+                a = A[i] + (A[i + 1] - A[i]) * (speed - V[i]) / (V[i + 1] - V[i])
+                if abs(a - amplitude) <= ON_BRANCH * amplitude:
+                    return origin
+    return None
+
+
 def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, speed_range_kmh: tuple[float, float],
                  cycle_starts: list[tuple[float, tuple]] = (), max_points: int = 40, steps: int = STEPS_PER_PERIOD,
-                 on_row=None, progress=None, done: dict | None = None) -> LimitCycles:
+                 on_row=None, progress=None, done: dict | None = None, on_branch=None) -> LimitCycles:
     """Branches from the Hopf points near ``crossings`` (m/s) and from ``cycle_starts`` ((speed,
     (q, v, frequency_hz)) of settled time-integration cycles), each row passed to on_row(row) as
     computed; progress(text) after each orbit; ``done``: {origin: (Branch, rows)} already computed
-    (resume: orbits.Branch.from_dict)."""
+    (resume: orbits.Branch.from_dict); on_branch(origin, branch, rows) after each branch computed.
+    A cycle start whose orbit lies on a branch computed already (ON_BRANCH) is not followed again."""
     start = time.perf_counter()
     system = VehicleSystem(built, U_y)
     options = default_options(speed_range_kmh, max_points, steps)
@@ -240,9 +257,12 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
             branch, old_rows = done[origin]
             rows.extend(old_rows)
         else:
+            mine = []
+
             def on_orbit(orbit, amplitude, index):
                 row = orbit_row(system, orbit, amplitude, origin, index)
                 rows.append(row)
+                mine.append(row)
                 if on_row is not None:
                     on_row(row)
                 if progress is not None:
@@ -252,6 +272,8 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
             except (ShootingError, FlowError) as exc:
                 warnings.append(f"no branch from {origin}: {exc}")
                 return
+            if on_branch is not None:
+                on_branch(origin, branch, mine)
         branches.append(branch)
         origins.append(origin)
 
@@ -262,6 +284,12 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
             orbit = cycle_from_state(system, q, v, f, speed, steps)
         except (ShootingError, FlowError) as exc:
             warnings.append(f"the cycle of the time integration at {speed * KMH:.1f} km/h is no periodic orbit: {exc}")
+            continue
+        amplitude = system.amplitude(orbit.trajectory)
+        host = _on_branch(branches, origins, orbit.speed, amplitude)
+        if host is not None:
+            warnings.append(f"the cycle of the time integration at {speed * KMH:.1f} km/h ({amplitude * 1e3:.3f} mm) "
+                            f"lies on the branch from {host}")
             continue
         for d, name in ((+1.0, "up"), (-1.0, "down")):
             follow(f"cycle {speed * KMH:.1f} km/h {name}",

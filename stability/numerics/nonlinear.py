@@ -64,10 +64,11 @@ from vehicle.builder import BuiltVehicle
 from vehicle.preload import static_wheel_load
 
 from stability.numerics import en14363
-from stability.numerics.equilibrium import KMH, in_flange, solve_equilibrium
+from stability.numerics.equilibrium import KMH, continue_to, in_flange, solve_equilibrium
 
 __all__ = ["NonlinearCriticalSpeed", "Period", "Confirmation", "Simulation", "nonlinear_critical_speed",
-           "default_start", "default_ramp", "bifurcation_type", "run_periods", "STATUSES", "THRESHOLD", "STEP", "START_FACTOR",
+           "default_start", "default_ramp", "bifurcation_type", "run_periods", "flange_start_cycle", "STATUSES",
+           "THRESHOLD", "STEP", "START_FACTOR",
            "RAMP_PER_PERIOD"]
 
 STATUSES = ("found", "unconfirmed", "no_limit_cycle", "not_settled", "survives_to_v_end", "left_table",
@@ -419,6 +420,22 @@ def _start_state(sim: Simulation, equilibrium: np.ndarray) -> tuple:
     q[i] += -math.sin(e.heading) * (target - y)
     q[i + 1] += math.cos(e.heading) * (target - y)
     return q, np.zeros_like(q), np.zeros_like(q)
+
+
+def flange_start_cycle(built: BuiltVehicle, U_y: float, speed: float, *, step: float = STEP,
+                       threshold: float = THRESHOLD) -> Period | None:
+    """The steady cycle that a constant-speed run at ``speed`` (m/s) from the flange start
+    (_start_state, about the equilibrium at that speed) settles on within SETTLE_MAX_S: its last
+    period (with its end state), or None when the motion decays below ``threshold``, does not
+    settle, or the run fails."""
+    continue_to(built, speed, U_y)
+    equilibrium = np.array(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
+    sim = Simulation(built, U_y, step, tqdm(disable=True))
+    periods, _, ok = run_periods(sim, _start_state(sim, equilibrium), lambda t: speed, SETTLE_MAX_S,
+                                 lambda ps: _steady(ps) or _dead(ps, threshold))
+    if not ok or _failure(sim, ok) or not periods or not _steady(periods) or periods[-1].amplitude < threshold:
+        return None
+    return periods[-1]
 
 
 def _en14363(built: BuiltVehicle, samples: list[dict], periods: list[Period], step: float, threshold: float) -> dict:

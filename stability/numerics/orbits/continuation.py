@@ -136,12 +136,29 @@ class Branch:
                 candidates.append(p.speed)
         return min(candidates) if candidates else None
 
-    def to_dict(self) -> dict:
-        return {"orbits": [{"speed": o.speed, "period": o.period, "frequency_hz": o.frequency_hz,
-                            "amplitude": a, "max_multiplier": o.max_multiplier, "stable": o.stable,
-                            "trivial_error": o.trivial_error, "residual": o.residual}
-                           for o, a in zip(self.orbits, self.amplitudes)],
-                "points": [p.to_dict() for p in self.points], "end_reason": self.end_reason}
+    def to_dict(self, states: bool = False) -> dict:
+        """JSON-ready numbers; with ``states`` also each orbit's x0 and its four largest multipliers
+        (enough for from_dict)."""
+        orbits = []
+        for o, a in zip(self.orbits, self.amplitudes):
+            row = {"speed": o.speed, "period": o.period, "frequency_hz": o.frequency_hz, "amplitude": a,
+                   "max_multiplier": o.max_multiplier, "stable": o.stable, "trivial_error": o.trivial_error,
+                   "residual": o.residual, "steps": o.steps, "iterations": o.iterations}
+            if states:
+                row["x0"] = o.x0.tolist()
+                row["multipliers"] = [[m.real, m.imag] for m in o.multipliers[:4]]
+            orbits.append(row)
+        return {"orbits": orbits, "points": [p.to_dict() for p in self.points], "end_reason": self.end_reason}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Branch":
+        """A branch from to_dict(states=True): the orbits without trajectories and monodromies."""
+        orbits = [Orbit(np.array(o["x0"]), o["period"], o["speed"], o["steps"], np.empty((0, len(o["x0"]))),
+                        np.array([complex(*m) for m in o["multipliers"]]), o["trivial_error"], o["iterations"],
+                        o["residual"], np.empty((0, 0))) for o in data["orbits"]]
+        points = [SpecialPoint(p["kind"], p["speed"], p["amplitude"], p["frequency_hz"], tuple(p["bracket"]),
+                               p["converged"], p["index"], p["note"]) for p in data["points"]]
+        return cls(orbits, [o["amplitude"] for o in data["orbits"]], points, data["end_reason"])
 
     def plot(self, ax=None, *, speed_factor: float = 1.0, amplitude_factor: float = 1.0, label: str = "",
              color=None):

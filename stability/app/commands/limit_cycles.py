@@ -1,0 +1,223 @@
+"""``railhunt limit-cycles``: the periodic solutions of the nonlinear model followed in speed — the
+bifurcation diagram and the nonlinear critical speed (stability.numerics.limit_cycles)."""
+from __future__ import annotations
+
+import csv
+import json
+
+from stability.numerics.equilibrium import KMH
+
+from .options import CLI_NAMES, SPEED_KMH, add_model_arguments, add_scan_arguments, case_of, integer, write_json
+from .result import CommandResult
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "text_lines", "comparison", "DISAGREEMENT_PCT"]
+
+NAME = "limit-cycles"
+HELP = ("periodic solutions (limit cycles) by shooting and continuation in speed: the bifurcation diagram and "
+        "the nonlinear critical speed")
+DISAGREEMENT_PCT = 5.0     # an estimate further than this from the nonlinear critical speed is flagged
+STATE_FILE = "limit_cycles_state.json"
+
+
+def add_arguments(parser) -> None:
+    from stability.numerics.limit_cycles import STEPS_PER_PERIOD
+
+    add_model_arguments(parser)
+    add_scan_arguments(parser)
+    parser.add_argument("--max-points", type=integer(2, 500), default=60, metavar="N",
+                        help="orbits per branch at most, 2 … 500 (default 60)")
+    parser.add_argument("--steps-per-period", type=integer(20, 2000), default=STEPS_PER_PERIOD, metavar="N",
+                        help=f"trapezoidal steps per period of an orbit, 20 … 2000 (default {STEPS_PER_PERIOD})")
+    parser.add_argument("--flange-start", default="none", metavar="KMH,...",
+                        help="speeds (km/h) at which a constant-speed time integration starts from the leading "
+                             "wheelset on its flange; the cycle it settles on is followed as a branch unless it "
+                             "lies on one already (default none)")
+    parser.add_argument("--amplitudes", default="none", metavar="MM,...",
+                        help="amplitudes of a describing-function curve V_cr(A) overlaid on the figure, mm "
+                             "(default none)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def parse_speeds(text: str) -> list[float]:
+    """'none' or comma-separated speeds in km/h within the CLI's speed range."""
+    if text.strip() == "none":
+        return []
+    try:
+        speeds = [SPEED_KMH(t) for t in text.split(",")]
+    except Exception as exc:       # argparse.ArgumentTypeError
+        raise ValueError(f"--flange-start {text!r}: {exc}") from None
+    return speeds
+
+
+def comparison(nonlinear_kmh: float | None, linear: dict) -> dict:
+    """Each linear estimate's distance from the nonlinear critical speed (%), flagged beyond DISAGREEMENT_PCT."""
+    out = {}
+    for mode, x in linear.items():
+        v = x["critical_speed_kmh"]
+        if v is None or nonlinear_kmh is None:
+            out[mode] = {"critical_speed_kmh": v, "difference_pct": None, "disagrees": None}
+            continue
+        d = 100 * (v / nonlinear_kmh - 1)
+        out[mode] = {"critical_speed_kmh": v, "difference_pct": d, "disagrees": abs(d) > DISAGREEMENT_PCT}
+    return out
+
+
+def _resume(path, key) -> dict:
+    from stability.numerics.orbits import Branch
+
+    if not path.exists():
+        return {}
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    if saved.get("key") != key:
+        return {}
+    return {origin: (Branch.from_dict(b["branch"]), b["rows"]) for origin, b in saved.get("branches", {}).items()}
+
+
+def run(args) -> CommandResult:
+    from tqdm import tqdm
+
+    from stability.numerics.critical import critical_speed
+    from stability.numerics.limit_cycles import limit_cycles
+    from stability.numerics.nonlinear import flange_start_cycle
+    from stability.studies.amplitude import amplitude_curve, check_amplitudes
+    from stability.studies.cases import case_inputs, resolve_case, study_radius
+    from vehicle.builder import build
+
+    from .amplitude import parse_amplitudes
+    from .nonlinear import linear_speeds
+
+    case = case_of(args)
+    flange_speeds = parse_speeds(args.flange_start)
+    amplitudes = [] if args.amplitudes.strip() == "none" else parse_amplitudes(args.amplitudes)
+    local_case = {**case, "contact_linearization": "local"}
+    r = resolve_case(local_case, CLI_NAMES)
+    if amplitudes:
+        try:
+            check_amplitudes(amplitudes, float(r.model.parameters["contact_y_max"]) * 1e3)
+        except ValueError as exc:
+            raise ValueError(f"--{exc}") from None
+    v_min, v_max, step = r.scan_kmh
+    for v in flange_speeds:
+        if not v_min <= v <= v_max:
+            raise ValueError(f"--flange-start {v:g} km/h: must lie in the scan --v-min … --v-max "
+                             f"[{v_min:g}, {v_max:g}] km/h")
+    key = {"inputs": case_inputs(local_case, CLI_NAMES), "max_points": args.max_points,
+           "steps": args.steps_per_period, "flange_start_kmh": flange_speeds}
+    state_path = None if args.out is None else args.out / STATE_FILE
+    done = {} if state_path is None else _resume(state_path, key)
+    linear = linear_speeds(case)
+    built = build(r.model.spec, r.track)
+    local = critical_speed(built, r.U_y, v_min=v_min / KMH, v_max=v_max / KMH, step=step / KMH)
+    crossings = [c[0] for c in local.crossings]
+    starts = []
+    for v in flange_speeds:
+        period = flange_start_cycle(built, r.U_y, v / KMH)
+        if period is not None:
+            starts.append((v / KMH, (period.state[0], period.state[1], period.frequency_hz)))
+    csv_path = None if args.out is None else args.out / "limit_cycles.csv"
+    rows_file = {"writer": None, "handle": None}
+    resumed_rows = [row for _, rows in done.values() for row in rows]
+
+    def on_row(row):
+        if csv_path is None:
+            return
+        if rows_file["writer"] is None:
+            rows_file["handle"] = csv_path.open("w", newline="")
+            rows_file["writer"] = csv.DictWriter(rows_file["handle"], fieldnames=list(row))
+            rows_file["writer"].writeheader()
+            rows_file["writer"].writerows(resumed_rows)
+        rows_file["writer"].writerow(row)
+        rows_file["handle"].flush()
+
+    saved = {origin: {"branch": b.to_dict(states=True), "rows": rows} for origin, (b, rows) in done.items()}
+    with tqdm(total=args.max_points * max(1, len(crossings) + 2 * len(starts)), desc="limit cycles", unit="orbit",
+              disable=args.no_progress) as bar:
+        def progress(text):
+            bar.set_postfix_str(text, refresh=False)
+            bar.update(1)
+
+        def on_branch(origin, branch, rows):
+            if state_path is None:
+                return
+            saved[origin] = {"branch": branch.to_dict(states=True), "rows": rows}
+            state_path.write_text(json.dumps({"key": key, "branches": saved}, default=float))
+
+        try:
+            result = limit_cycles(built, r.U_y, crossings, speed_range_kmh=(v_min, v_max), cycle_starts=starts,
+                                  max_points=args.max_points, steps=args.steps_per_period, on_row=on_row,
+                                  progress=progress, done=done, on_branch=on_branch)
+        finally:
+            if rows_file["handle"] is not None:
+                rows_file["handle"].close()
+    if csv_path is not None and rows_file["writer"] is None and resumed_rows:
+        with csv_path.open("w", newline="") as f:       # everything was resumed: rewrite the rows
+            writer = csv.DictWriter(f, fieldnames=list(resumed_rows[0]))
+            writer.writeheader()
+            writer.writerows(resumed_rows)
+    v_nl = None if result.speed is None else result.speed * KMH
+    data = {**result.to_dict(), "linear": {m: {"status": x["status"], "critical_speed_kmh": x["critical_speed_kmh"],
+                                               "frequency_hz": x["frequency_hz"]} for m, x in linear.items()},
+            "comparison": comparison(v_nl, linear), "model": r.model.name, "operating_point": r.point.to_dict(),
+            "flange_starts_kmh": flange_speeds, "steps_per_period": args.steps_per_period}
+    files = write_json(args, "limit_cycles.json", data)
+    if args.out is not None:
+        if csv_path.exists():
+            files.append(csv_path)
+        curve = (amplitude_curve({**case, "radius": study_radius(r.track.radius)}, amplitudes, progress=False,
+                                 names=CLI_NAMES) if amplitudes else None)
+        files.append(write_figure(args.out, result, linear, curve,
+                                  f"{r.model.name}, R = {r.track.radius:g} m, cant {r.track.cant:g} m, wind "
+                                  f"{data['operating_point']['wind']} {r.wind.speed:g} m/s"))
+    return CommandResult(data, "\n".join(text_lines(data) + [f"wrote {f}" for f in files]), files,
+                         exit_code=0 if result.branches else 1)
+
+
+def write_figure(out, result, linear: dict, curve, title: str):
+    """fig_bifurcation.png in ``out``: the branches, the linear speeds and the describing-function curve."""
+    from matplotlib.figure import Figure
+
+    points = None if curve is None else curve.critical_points()
+    curves = {"quasi-linear": points} if points and points[0] else None
+    lin = {m: x["critical_speed_kmh"] for m, x in linear.items() if x["critical_speed_kmh"] is not None}
+    fig = Figure(figsize=(7.5, 5), layout="constrained")
+    ax = result.plot(fig.add_subplot(), linear=lin, curves=curves)
+    ax.set_title(title, fontsize=9)
+    path = out / "fig_bifurcation.png"
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def text_lines(data: dict) -> list[str]:
+    v = data["nonlinear_critical_speed_kmh"]
+    if v is None:
+        lines = [f"{data['status']}: {data['basis']}"]
+    else:
+        lines = [f"nonlinear critical speed {v:.2f} km/h ({data['status']}: {data['basis']})"]
+    if data["service_speed_kmh"] is not None:
+        lines.append(f"  lowest stable cycle in flange contact: {data['service_speed_kmh']:.1f} km/h")
+    for h in data["hopf_points"]:
+        lines.append(f"  Hopf point {h['speed_kmh']:.2f} km/h, {h['frequency_hz']:.3f} Hz (the mode becomes "
+                     f"{h['becomes']})")
+    for p in data["folds"]:
+        lines.append(f"  fold {p['speed_kmh']:.2f} km/h, amplitude {p['amplitude_mm']:.3f} mm, "
+                     f"{p['frequency_hz']:.3f} Hz ({p['branch']}{'' if p['converged'] else ', bracketed only'})")
+    for p in data["special_points"]:
+        if p["kind"] not in ("fold", "hopf", "end"):
+            lines.append(f"  {p['kind']} {p['speed_kmh']:.2f} km/h, {p['amplitude_mm']:.3f} mm ({p['branch']})")
+    for b in data["branches"]:
+        lines.append(f"  branch from {b['origin']}: {b['orbits']} orbits, ended: {b['end_reason']}")
+    for mode, c in data["comparison"].items():
+        if c["critical_speed_kmh"] is None:
+            lines.append(f"  linear ({mode}): no critical speed in the scan")
+        elif c["difference_pct"] is None:
+            lines.append(f"  linear ({mode}): {c['critical_speed_kmh']:.1f} km/h")
+        else:
+            flag = f" — disagrees with the periodic solutions by more than {DISAGREEMENT_PCT:g} %" if c["disagrees"] else ""
+            lines.append(f"  linear ({mode}): {c['critical_speed_kmh']:.1f} km/h, {c['difference_pct']:+.1f} % from "
+                         f"the nonlinear critical speed{flag}")
+    lines += [f"  warning: {w}" for w in data["warnings"]]
+    lines.append(f"  ({sum(b['orbits'] for b in data['branches'])} orbits, {data['elapsed_s']:.1f} s)")
+    return lines
