@@ -7,7 +7,8 @@ Targets (default vehicle, describing linearization, R 6000 m, cant 0.06 m, wind 
 contact-table cache filled by a first run); the amplitude curve at 7 amplitudes in-process; `railhunt
 reproduce --quick --jobs 2`; time integration of the vehicle on profiles (simulated s per wall s); a
 sweep on 2 workers (parallel efficiency); one default nonlinear critical speed by time integration (≤ 5 min,
-straight track, where the vehicle has a limit cycle). Prints a Markdown table with the machine.
+straight track, where the vehicle has a limit cycle); a 20-orbit branch of periodic solutions from the
+Hopf point, straight track (≤ 120 s) and on the curve (≤ 300 s). Prints a Markdown table with the machine.
 """
 from __future__ import annotations
 
@@ -38,7 +39,8 @@ CASE = {"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06, "wind": "outer
 CLI = ["critical-speed", "paper_vehicle", "--radius", "6000", "--cant", "0.06", "--wind", "outer", "--v-min", "150",
        "--json"]
 TARGETS = {"critical speed": 0.15, "process": 1.5, "amplitude curve": 1.5, "reproduce quick": 20.0,
-           "time integration": 1.0, "parallel efficiency": 0.85, "nonlinear": 300.0}
+           "time integration": 1.0, "parallel efficiency": 0.85, "nonlinear": 300.0,
+           "limit cycles straight": 120.0, "limit cycles curve": 300.0}
 
 
 def median_time(func, repeat: int) -> tuple[float, object]:
@@ -138,6 +140,45 @@ def nonlinear() -> dict:
             "rate": result.simulated_s / t}
 
 
+def limit_cycle_branch(curve: bool, orbits: int = 20) -> dict:
+    """A branch of ``orbits`` periodic orbits from the first Hopf point of the local linearization
+    (straight track, or R 6000 m, cant 0.06 m, calm), 100 steps per period; with where the time goes
+    (the vehicle's right-hand sides and Jacobians, timed by wrapping them)."""
+    from stability.numerics.critical import critical_speed
+    from stability.numerics.limit_cycles import default_options, hopf_branch, hopf_points
+    from stability.numerics.vehicle_system import VehicleSystem
+    from stability.studies.cases import resolve_case
+    from vehicle.builder import build
+
+    case = {"model": "paper_vehicle", "contact_linearization": "local"}
+    if curve:
+        case.update(radius=6000.0, cant=0.06)
+    r = resolve_case(case)
+    built = build(r.model.spec, r.track)
+    local = critical_speed(built, r.U_y, v_min=300 / KMH, v_max=600 / KMH, step=10 / KMH)
+    system = VehicleSystem(built, r.U_y)
+    hopf = hopf_points(system, [c[0] for c in local.crossings])[0]
+    spent = {"rhs": [0, 0.0], "jacobian": [0, 0.0]}
+    for name in spent:
+        inner = getattr(system, name)
+
+        def timed(x, V, inner=inner, name=name):
+            t0 = time.perf_counter()
+            out = inner(x, V)
+            spent[name][0] += 1
+            spent[name][1] += time.perf_counter() - t0
+            return out
+        setattr(system, name, timed)
+    t0 = time.perf_counter()
+    branch = hopf_branch(system, hopf, default_options((300, 600), max_points=orbits))
+    t = time.perf_counter() - t0
+    where = ", ".join(f"{n} {c} calls {s:.1f} s ({1e6 * s / max(c, 1):.0f} µs each)" for n, (c, s) in spent.items())
+    return {"name": f"limit cycles {'curve' if curve else 'straight'}",
+            "what": f"{len(branch.orbits)}-orbit branch from the Hopf point {hopf.speed * KMH:.1f} km/h, "
+                    f"{'R 6000 m, cant 0.06 m, calm' if curve else 'straight track'} ({where}; the rest: LU "
+                    "solves, eigenvalues, Python)", "median": t, "floor": None, "floor_what": ""}
+
+
 def parallel(jobs: int, repeat: int) -> dict:
     """Serial and parallel wall times of a 6-case sweep, medians of ``repeat`` runs each (on a shared
     2-core machine one run of either moves by ±15 %)."""
@@ -181,7 +222,9 @@ def main() -> None:
             ("amplitude curve", lambda: amplitude(args.repeat)),
             ("time integration", lambda: time_integration(args.repeat)),
             ("parallel efficiency", lambda: parallel(args.jobs, args.repeat)),
-            ("nonlinear", nonlinear)]
+            ("nonlinear", nonlinear),
+            ("limit cycles straight", lambda: limit_cycle_branch(False)),
+            ("limit cycles curve", lambda: limit_cycle_branch(True))]
     if args.reproduce in ("quick", "both"):
         plan.append(("reproduce quick", lambda: reproduce_quick(args.jobs, 1)))
     if args.reproduce in ("full", "both"):

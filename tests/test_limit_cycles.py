@@ -133,7 +133,7 @@ def test_branch_leaves_the_hopf_point_stable(straight_start):
 def test_limit_cycles_command_writes_rows_figure_and_resumes(tmp_path, capsys):
     out = tmp_path / "lc"
     argv = ["limit-cycles", "paper_vehicle", "--v-min", "480", "--v-max", "520", "--step", "10", "--max-points", "2",
-            "--no-progress", "--out", str(out), "--json"]
+            "--flange-start", "none", "--no-progress", "--out", str(out), "--json"]
     assert main(argv) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["status"] == "branch_unfinished"          # two orbits do not finish a branch

@@ -137,3 +137,32 @@ def test_van_der_pol_period_and_amplitude():
     # orbit keeps the trivial multiplier at 1 up to the shooting tolerance, at any step
     assert all(o.trivial_error < 1e-8 for o in orbits)
     assert all(o.stable for o in orbits)
+
+
+def test_an_unrefined_fold_lies_beyond_its_bracket(monkeypatch):
+    """Without the secant, a fold's speed comes from the tangents at the orbits on either side: below
+    both of them (a minimum of V), near the exact 0.75."""
+    from stability.numerics.orbits import continuation
+
+    monkeypatch.setattr(continuation, "REFINE_ITERATIONS", 0)
+    options = ContinuationOptions(ds=0.1, ds_max=0.3, speed_range=(0.5, 1.5), max_points=30, steps=100)
+    fold = branch_from_hopf(bautin_system(), [0.0, 0.0], 1.0, np.array([1.0, -1j]), OMEGA, 0.05,
+                            options=options).special("fold")[0]
+    assert not fold.converged
+    assert fold.speed <= min(fold.bracket)
+    assert fold.speed == pytest.approx(0.75, abs=2e-3)
+    assert abs(fold.speed - 0.75) < abs(min(fold.bracket) - 0.75)
+
+
+def test_branch_survives_a_round_trip_through_json():
+    import json
+
+    options = ContinuationOptions(ds=0.1, ds_max=0.3, speed_range=(0.5, 1.5), max_points=12, steps=100)
+    branch = branch_from_hopf(bautin_system(), [0.0, 0.0], 1.0, np.array([1.0, -1j]), OMEGA, 0.05, options=options)
+    from stability.numerics.orbits import Branch
+    again = Branch.from_dict(json.loads(json.dumps(branch.to_dict(states=True))))
+    np.testing.assert_array_equal(again.speeds, branch.speeds)
+    assert again.amplitudes == branch.amplitudes
+    assert list(again.stable) == list(branch.stable)
+    assert [p.to_dict() for p in again.points] == [p.to_dict() for p in branch.points]
+    assert again.lowest_stable_speed() == branch.lowest_stable_speed()

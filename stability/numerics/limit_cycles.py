@@ -30,14 +30,16 @@ from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, O
                                        continue_branch, periodic_orbit)
 from stability.numerics.vehicle_system import VehicleSystem
 
-__all__ = ["HopfPoint", "LimitCycles", "hopf_points", "hopf_branch", "cycle_branches", "limit_cycles", "orbit_row",
+__all__ = ["HopfPoint", "LimitCycles", "hopf_estimates", "hopf_points", "hopf_branch", "FLANGE_START_FACTOR", "cycle_branches", "limit_cycles", "orbit_row",
            "finished",
            "default_options", "HOPF_EPSILON", "STEPS_PER_PERIOD", "STATUSES"]
 
 HOPF_EPSILON = 0.03        # start amplitude off a Hopf point, in units of the state's scale (≈ 0.02 mm)
 STEPS_PER_PERIOD = 100     # trapezoidal steps per period of an orbit
 HOPF_XTOL = 1e-4           # m/s: Brent's tolerance on a Hopf speed
+JUMP = 0.05                # a real part changing by more than this × the frequency (rad/s) across the bracket jumped
 STATUSES = ("found", "no_stable_cycle", "branch_unfinished")
+FLANGE_START_FACTOR = 1.01  # default flange starts: this × each local onset
 
 
 @dataclass
@@ -66,12 +68,17 @@ def _band(values: np.ndarray) -> np.ndarray:
     return np.flatnonzero((f > MIN_FREQUENCY_HZ) & (f < MAX_FREQUENCY_HZ))
 
 
-def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float = 2.0 / KMH) -> list[HopfPoint]:
+def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float = 2.0 / KMH,
+                nonsmooth: list | None = None) -> list[HopfPoint]:
     """The Hopf points near the speeds ``crossings`` (m/s; e.g. CriticalSpeed.crossings), refined
     within ± ``bracket`` on the system's own Jacobian: for each, the mode whose real part is nearest
-    to zero at the estimate is followed (by frequency) and its real part's zero found."""
+    to zero at the estimate is followed (by frequency) and its real part's zero found. A crossing
+    where no mode's real part changes sign continuously within the bracket (the spectrum jumps: the
+    equilibrium crosses a kink of the contact geometry, a contact-point jump) is no smooth Hopf
+    point: its speed is appended to ``nonsmooth``."""
     built, U_y = system.built, system.U_y
     points = []
+    nonsmooth = [] if nonsmooth is None else nonsmooth
     for estimate in crossings:
         def spectrum(V):
             continue_to(built, V, U_y)
@@ -81,6 +88,7 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
         values, _, _ = spectrum(estimate)
         band = _band(values)
         if band.size == 0:
+            nonsmooth.append(estimate)
             continue
         target = values[band[np.argmin(np.abs(values[band].real))]].imag
 
@@ -90,7 +98,8 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
             return float(values[b[np.argmin(np.abs(values[b].imag - target))]].real)
         lo, hi = estimate - bracket, estimate + bracket
         g_lo, g_hi = real_part(lo), real_part(hi)
-        if g_lo * g_hi > 0:
+        if g_lo * g_hi > 0 or abs(g_lo - g_hi) > JUMP * abs(target):
+            nonsmooth.append(estimate)
             continue
         V = scipy.optimize.brentq(real_part, lo, hi, xtol=HOPF_XTOL)
         values, vectors, x = spectrum(V)
@@ -98,6 +107,22 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
         k = b[np.argmin(np.abs(values[b].imag - target))]
         points.append(HopfPoint(float(V), float(values[k].imag), g_hi > 0, vectors[:, k], x))
     return points
+
+
+def hopf_estimates(built: BuiltVehicle, U_y: float, v_min: float, v_max: float, step: float
+                   ) -> tuple[list[float], list[float]]:
+    """(every sign change, those that make a mode unstable) of the local linearization's largest
+    real part (m/s), from scans at ``step`` and step/2 (km/h) together, one per 1 km/h: a window
+    narrower than the step shows in one of them. ``built`` must use the local contact linearization."""
+    from stability.numerics.critical import critical_speed
+
+    found = {}
+    for s in (step, step / 2):
+        result = critical_speed(built, U_y, v_min=v_min / KMH, v_max=v_max / KMH, step=s / KMH)
+        for v, kind, *_ in result.crossings:
+            if all(abs(v - u) * KMH > 1.0 for u in found):
+                found[v] = kind
+    return sorted(found), sorted(v for v, kind in found.items() if kind == "unstable")
 
 
 def default_options(speed_range_kmh: tuple[float, float], max_points: int = 40, steps: int = STEPS_PER_PERIOD
@@ -248,8 +273,12 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
     start = time.perf_counter()
     system = VehicleSystem(built, U_y)
     options = default_options(speed_range_kmh, max_points, steps)
-    hopf = hopf_points(system, list(crossings))
+    nonsmooth = []
+    hopf = hopf_points(system, list(crossings), nonsmooth=nonsmooth)
     rows, branches, origins, warnings = [], [], [], []
+    warnings += [f"the sign change of the local linearization at {v * KMH:.1f} km/h is no smooth Hopf point (the "
+                 "spectrum jumps there: the equilibrium crosses a kink of the contact geometry); no branch starts "
+                 "from it, cycles near it come from the time-integration starts" for v in nonsmooth]
     done = dict(done or {})
 
     def follow(origin, compute):

@@ -64,7 +64,7 @@ from vehicle.builder import BuiltVehicle
 from vehicle.preload import static_wheel_load
 
 from stability.numerics import en14363
-from stability.numerics.equilibrium import KMH, continue_to, in_flange, solve_equilibrium
+from stability.numerics.equilibrium import KMH, continue_to, in_flange, solve_equilibrium, start_from
 
 __all__ = ["NonlinearCriticalSpeed", "Period", "Confirmation", "Simulation", "nonlinear_critical_speed",
            "default_start", "default_ramp", "bifurcation_type", "run_periods", "flange_start_cycle", "STATUSES",
@@ -427,12 +427,16 @@ def flange_start_cycle(built: BuiltVehicle, U_y: float, speed: float, *, step: f
     """The steady cycle that a constant-speed run at ``speed`` (m/s) from the flange start
     (_start_state, about the equilibrium at that speed) settles on within SETTLE_MAX_S: its last
     period (with its end state), or None when the motion decays below ``threshold``, does not
-    settle, or the run fails."""
+    settle, or the run fails. The system keeps the equilibrium at ``speed`` as its initial state."""
     continue_to(built, speed, U_y)
-    equilibrium = np.array(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
+    coordinates = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
+    equilibrium = np.array(coordinates)
     sim = Simulation(built, U_y, step, tqdm(disable=True))
-    periods, _, ok = run_periods(sim, _start_state(sim, equilibrium), lambda t: speed, SETTLE_MAX_S,
-                                 lambda ps: _steady(ps) or _dead(ps, threshold))
+    try:
+        periods, _, ok = run_periods(sim, _start_state(sim, equilibrium), lambda t: speed, SETTLE_MAX_S,
+                                     lambda ps: _steady(ps) or _dead(ps, threshold))
+    finally:
+        start_from(built, (speed, U_y), coordinates)
     if not ok or _failure(sim, ok) or not periods or not _steady(periods) or periods[-1].amplitude < threshold:
         return None
     return periods[-1]

@@ -17,6 +17,7 @@ HELP = ("periodic solutions (limit cycles) by shooting and continuation in speed
         "the nonlinear critical speed")
 DISAGREEMENT_PCT = 5.0     # an estimate further than this from the nonlinear critical speed is flagged
 STATE_FILE = "limit_cycles_state.json"
+SCAN_STEP_KMH = 5.0        # default step of the local scan for Hopf points (windows narrower than 20 km/h exist)
 
 
 def add_arguments(parser) -> None:
@@ -24,24 +25,28 @@ def add_arguments(parser) -> None:
 
     add_model_arguments(parser)
     add_scan_arguments(parser)
+    parser.set_defaults(v_min=300.0, step=SCAN_STEP_KMH)
     parser.add_argument("--max-points", type=integer(2, 500), default=60, metavar="N",
                         help="orbits per branch at most, 2 … 500 (default 60)")
     parser.add_argument("--steps-per-period", type=integer(20, 2000), default=STEPS_PER_PERIOD, metavar="N",
                         help=f"trapezoidal steps per period of an orbit, 20 … 2000 (default {STEPS_PER_PERIOD})")
-    parser.add_argument("--flange-start", default="none", metavar="KMH,...",
+    parser.add_argument("--flange-start", default="auto", metavar="KMH,...",
                         help="speeds (km/h) at which a constant-speed time integration starts from the leading "
                              "wheelset on its flange; the cycle it settles on is followed as a branch unless it "
-                             "lies on one already (default none)")
+                             "lies on one already ('auto', the default: just above each sign change of the local "
+                             "linearization that makes a mode unstable; 'none': no time integration)")
     parser.add_argument("--amplitudes", default="none", metavar="MM,...",
                         help="amplitudes of a describing-function curve V_cr(A) overlaid on the figure, mm "
                              "(default none)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def parse_speeds(text: str) -> list[float]:
-    """'none' or comma-separated speeds in km/h within the CLI's speed range."""
+def parse_speeds(text: str) -> list[float] | None:
+    """'none' ([]), 'auto' (None) or comma-separated speeds in km/h within the CLI's speed range."""
     if text.strip() == "none":
         return []
+    if text.strip() == "auto":
+        return None
     try:
         speeds = [SPEED_KMH(t) for t in text.split(",")]
     except Exception as exc:       # argparse.ArgumentTypeError
@@ -79,8 +84,7 @@ def _resume(path, key) -> dict:
 def run(args) -> CommandResult:
     from tqdm import tqdm
 
-    from stability.numerics.critical import critical_speed
-    from stability.numerics.limit_cycles import limit_cycles
+    from stability.numerics.limit_cycles import FLANGE_START_FACTOR, hopf_estimates, limit_cycles
     from stability.numerics.nonlinear import flange_start_cycle
     from stability.studies.amplitude import amplitude_curve, check_amplitudes
     from stability.studies.cases import case_inputs, resolve_case, study_radius
@@ -100,18 +104,19 @@ def run(args) -> CommandResult:
         except ValueError as exc:
             raise ValueError(f"--{exc}") from None
     v_min, v_max, step = r.scan_kmh
-    for v in flange_speeds:
+    for v in flange_speeds or []:
         if not v_min <= v <= v_max:
             raise ValueError(f"--flange-start {v:g} km/h: must lie in the scan --v-min … --v-max "
                              f"[{v_min:g}, {v_max:g}] km/h")
     key = {"inputs": case_inputs(local_case, CLI_NAMES), "max_points": args.max_points,
-           "steps": args.steps_per_period, "flange_start_kmh": flange_speeds}
+           "steps": args.steps_per_period, "flange_start": args.flange_start}
     state_path = None if args.out is None else args.out / STATE_FILE
     done = {} if state_path is None else _resume(state_path, key)
     linear = linear_speeds(case)
     built = build(r.model.spec, r.track)
-    local = critical_speed(built, r.U_y, v_min=v_min / KMH, v_max=v_max / KMH, step=step / KMH)
-    crossings = [c[0] for c in local.crossings]
+    crossings, onsets = hopf_estimates(built, r.U_y, v_min, v_max, step)
+    if flange_speeds is None:
+        flange_speeds = [min(FLANGE_START_FACTOR * v * KMH, v_max) for v in onsets]
     starts = []
     for v in flange_speeds:
         period = flange_start_cycle(built, r.U_y, v / KMH)

@@ -9,7 +9,7 @@ from stability.numerics.equilibrium import KMH
 from .options import CLI_NAMES, SPEED_KMH, add_model_arguments, add_scan_arguments, case_of, number, write_json
 from .result import CommandResult
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "text_lines"]
+__all__ = ["NAME", "HELP", "add_arguments", "run", "text_lines", "linear_speeds"]
 
 NAME = "nonlinear"
 HELP = "nonlinear critical speed: start on a limit cycle, ramp the speed down until it dies (time integration)"

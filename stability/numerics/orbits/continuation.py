@@ -33,7 +33,7 @@ from typing import Callable
 
 import numpy as np
 
-from stability.numerics.orbits.flow import FlowError, TOLERANCE as STEP_TOLERANCE, trapezoidal
+from stability.numerics.orbits.flow import FlowError, TOLERANCE as STEP_TOLERANCE, single_threaded, trapezoidal
 from stability.numerics.orbits.shooting import (TOLERANCE, Orbit, Section, ShootingError, flow_section,
                                                 orbit_from_flow)
 from stability.numerics.orbits.system import System
@@ -87,7 +87,8 @@ class ContinuationOptions:
 class SpecialPoint:
     """A special point of a branch: kind, speed V, amplitude and frequency (Hz) there; bracket: the
     speeds of the orbits on either side; converged: located by the secant within 1e-6·V (else the
-    values are interpolated within the bracket); index: the orbit before it."""
+    values are interpolated within the bracket; a fold's speed is the extreme of the cubic through
+    both orbits' speeds and tangents); index: the orbit before it."""
 
     kind: str
     speed: float
@@ -366,6 +367,16 @@ def _locate(problem, before: _Point, after: _Point, ds: float, kind: str, test, 
             break
     if converged:
         V, A, f = best.orbit.speed, best.amplitude, best.orbit.frequency_hz
+    elif kind == "fold":     # the extreme of V's cubic Hermite interpolant in s (values and slopes dV/ds)
+        d0, d1 = (problem.sigma[-1] * ds * test(p) for p in (before, after))
+        V0, V1 = before.orbit.speed, after.orbit.speed
+        w = np.linspace(0.0, 1.0, 1001)
+        cubic = ((2 * w**3 - 3 * w**2 + 1) * V0 + (w**3 - 2 * w**2 + w) * d0 + (-2 * w**3 + 3 * w**2) * V1
+                 + (w**3 - w**2) * d1)
+        k = int(np.argmin(cubic) if d0 * np.sign(ds) < 0 or (d0 == 0 and d1 > 0) else np.argmax(cubic))
+        V, w = float(cubic[k]), w[k]
+        A = (1 - w) * before.amplitude + w * after.amplitude
+        f = (1 - w) * before.orbit.frequency_hz + w * after.orbit.frequency_hz
     else:                    # interpolate the test function linearly between the bracket
         ga, gb = test(before), test(after)
         w = ga / (ga - gb) if np.isfinite(ga) and np.isfinite(gb) and ga != gb else 0.5
@@ -462,6 +473,7 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
     return branch
 
 
+@single_threaded
 def continue_branch(system: System, orbit: Orbit, *, direction: float = 1.0,
                     options: ContinuationOptions = ContinuationOptions(),
                     on_orbit: Callable[[Orbit, float, int], None] | None = None, progress=None) -> Branch:
@@ -478,6 +490,7 @@ def continue_branch(system: System, orbit: Orbit, *, direction: float = 1.0,
     return _run(problem, point, options, Branch(), on_orbit, progress)
 
 
+@single_threaded
 def branch_from_hopf(system: System, x_eq, speed: float, vector, omega: float, epsilon: float, *,
                      options: ContinuationOptions = ContinuationOptions(),
                      on_orbit: Callable[[Orbit, float, int], None] | None = None, progress=None) -> Branch:

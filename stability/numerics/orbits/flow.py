@@ -15,18 +15,31 @@ the next step's Newton matrix, so its LU factors serve both.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import threadpool_limits
 
 from stability.numerics.orbits.system import System
 
-__all__ = ["Flow", "FlowError", "trapezoidal", "TOLERANCE", "MAX_ITERATIONS", "SPEED_STEP"]
+__all__ = ["Flow", "FlowError", "trapezoidal", "single_threaded", "TOLERANCE", "MAX_ITERATIONS", "SPEED_STEP"]
 
 TOLERANCE = 1e-11       # a step's Newton residual, relative to the system's scale
 MAX_ITERATIONS = 12     # simplified-Newton iterations per step before the Jacobian is renewed (then fails)
 SPEED_STEP = 1e-6       # relative step of ∂F/∂V
+
+
+def single_threaded(function):
+    """Run ``function`` with the BLAS/LAPACK thread pools limited to one thread: the matrices here
+    are small (n ≈ 10–70), and threads that wait for a busy core made a trapezoidal run with
+    sensitivities 2.5× slower (68 states) to 20× slower (14 states) on a loaded 2-core machine."""
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        with threadpool_limits(1):
+            return function(*args, **kwargs)
+    return wrapper
 
 
 class FlowError(RuntimeError):
@@ -54,6 +67,7 @@ class Flow:
         return self.trajectory[-1]
 
 
+@single_threaded
 def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *, sensitivities: bool = False,
                 tolerance: float = TOLERANCE) -> Flow:
     """Integrate ẋ = F(x, speed) from x0 over ``duration`` in ``steps`` equal steps (module doc)."""

@@ -8,8 +8,9 @@ map (flow.trapezoidal). Converged when every |r_i| ≤ tolerance·scale_i.
 
 Floquet multipliers: the eigenvalues of Φ at the converged orbit. One of them is the trivial
 multiplier 1 of an autonomous orbit, the one whose eigenvector is the flow direction F(x0); its
-distance from 1 (``trivial_error``) measures the orbit's accuracy (the trapezoidal map is the exact
-flow of a nearby smooth field, so its orbits keep the multiplier 1 at any step). Near a fold the
+distance from 1 (``trivial_error``) measures the orbit's accuracy (for a smooth right-hand side
+the trapezoidal map is the exact flow of a nearby smooth field, so its orbits keep the multiplier 1
+at any step; a kink in F, such as a flange contact or a contact-point jump, makes it an O(h) error). Near a fold the
 trivial and the fold's multiplier meet (a 2×2 Jordan block), and an error ε of Φ moves both by
 about √ε there. The orbit is stable when
 every other multiplier lies inside the unit circle.
@@ -20,11 +21,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stability.numerics.orbits.flow import Flow, FlowError, TOLERANCE as STEP_TOLERANCE, trapezoidal
+from stability.numerics.orbits.flow import Flow, FlowError, TOLERANCE as STEP_TOLERANCE, single_threaded, trapezoidal
 from stability.numerics.orbits.system import System
 
 __all__ = ["Section", "Orbit", "ShootingError", "velocity_section", "flow_section", "periodic_orbit",
-           "hopf_start", "floquet", "TOLERANCE", "MAX_NEWTON", "STEPS"]
+           "hopf_start", "floquet", "orbit_from_flow", "TOLERANCE", "MAX_NEWTON", "STEPS"]
 
 TOLERANCE = 1e-8      # shooting residual |x_N − x0| relative to the system's scale
 MAX_NEWTON = 15
@@ -120,6 +121,7 @@ def orbit_from_flow(x0, period, speed, steps, flow: Flow, iterations: int, resid
                  iterations, residual, flow.monodromy, flow.d_speed)
 
 
+@single_threaded
 def periodic_orbit(system: System, x0, period: float, speed: float, *, steps: int = STEPS,
                    section: Section | None = None, tolerance: float = TOLERANCE,
                    max_newton: int = MAX_NEWTON) -> Orbit:

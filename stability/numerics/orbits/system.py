@@ -13,7 +13,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-__all__ = ["System", "FunctionSystem", "FD_STEP"]
+__all__ = ["System", "FunctionSystem", "finite_difference_jacobian", "FD_STEP"]
 
 FD_STEP = 1e-7     # relative step of finite-difference Jacobians (central)
 
