@@ -24,13 +24,13 @@ import scipy.optimize
 
 from vehicle.builder import BuiltVehicle
 
-from stability.numerics.equilibrium import KMH, continue_to
+from stability.numerics.equilibrium import KMH, EquilibriumError, continue_to
 from stability.numerics.linear import MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ
 from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, Orbit, ShootingError, branch_from_hopf,
                                        continue_branch, periodic_orbit)
 from stability.numerics.vehicle_system import VehicleSystem
 
-__all__ = ["HopfPoint", "LimitCycles", "hopf_estimates", "hopf_points", "hopf_branch", "FLANGE_START_FACTOR", "cycle_branches", "limit_cycles", "orbit_row",
+__all__ = ["HopfPoint", "LimitCycles", "operating_point_cycles", "hopf_estimates", "hopf_points", "hopf_branch", "FLANGE_START_FACTOR", "cycle_branches", "limit_cycles", "orbit_row",
            "finished",
            "default_options", "HOPF_EPSILON", "STEPS_PER_PERIOD", "STATUSES"]
 
@@ -69,26 +69,32 @@ def _band(values: np.ndarray) -> np.ndarray:
 
 
 def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float = 2.0 / KMH,
-                nonsmooth: list | None = None) -> list[HopfPoint]:
+                skipped: list | None = None) -> list[HopfPoint]:
     """The Hopf points near the speeds ``crossings`` (m/s; e.g. CriticalSpeed.crossings), refined
     within ± ``bracket`` on the system's own Jacobian: for each, the mode whose real part is nearest
     to zero at the estimate is followed (by frequency) and its real part's zero found. A crossing
     where no mode's real part changes sign continuously within the bracket (the spectrum jumps: the
     equilibrium crosses a kink of the contact geometry, a contact-point jump) is no smooth Hopf
-    point: its speed is appended to ``nonsmooth``."""
+    point, nor is one whose bracket leaves the equilibrium's range: (speed, why) is appended to
+    ``skipped``."""
     built, U_y = system.built, system.U_y
     points = []
-    nonsmooth = [] if nonsmooth is None else nonsmooth
+    skipped = [] if skipped is None else skipped
+    jump = "the spectrum jumps there: the equilibrium crosses a kink of the contact geometry"
     for estimate in crossings:
         def spectrum(V):
             continue_to(built, V, U_y)
             x = system.equilibrium_state()
             values, vectors = np.linalg.eig(system.jacobian(x, V))
             return values, vectors, x
-        values, _, _ = spectrum(estimate)
+        try:
+            values, _, _ = spectrum(estimate)
+        except EquilibriumError as exc:
+            skipped.append((estimate, f"no equilibrium: {exc}"))
+            continue
         band = _band(values)
         if band.size == 0:
-            nonsmooth.append(estimate)
+            skipped.append((estimate, "no oscillatory mode"))
             continue
         target = values[band[np.argmin(np.abs(values[band].real))]].imag
 
@@ -97,9 +103,13 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
             b = _band(values)
             return float(values[b[np.argmin(np.abs(values[b].imag - target))]].real)
         lo, hi = estimate - bracket, estimate + bracket
-        g_lo, g_hi = real_part(lo), real_part(hi)
+        try:
+            g_lo, g_hi = real_part(lo), real_part(hi)
+        except EquilibriumError as exc:
+            skipped.append((estimate, f"the equilibrium ends within ± {bracket * KMH:g} km/h ({exc})"))
+            continue
         if g_lo * g_hi > 0 or abs(g_lo - g_hi) > JUMP * abs(target):
-            nonsmooth.append(estimate)
+            skipped.append((estimate, jump))
             continue
         V = scipy.optimize.brentq(real_part, lo, hi, xtol=HOPF_XTOL)
         values, vectors, x = spectrum(V)
@@ -273,12 +283,11 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
     start = time.perf_counter()
     system = VehicleSystem(built, U_y)
     options = default_options(speed_range_kmh, max_points, steps)
-    nonsmooth = []
-    hopf = hopf_points(system, list(crossings), nonsmooth=nonsmooth)
+    skipped = []
+    hopf = hopf_points(system, list(crossings), skipped=skipped)
     rows, branches, origins, warnings = [], [], [], []
-    warnings += [f"the sign change of the local linearization at {v * KMH:.1f} km/h is no smooth Hopf point (the "
-                 "spectrum jumps there: the equilibrium crosses a kink of the contact geometry); no branch starts "
-                 "from it, cycles near it come from the time-integration starts" for v in nonsmooth]
+    warnings += [f"the sign change of the local linearization at {v * KMH:.1f} km/h is no smooth Hopf point ({why}); "
+                 "no branch starts from it: cycles near it come from the time-integration starts" for v, why in skipped]
     done = dict(done or {})
 
     def follow(origin, compute):
@@ -298,7 +307,7 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
                     progress(f"{origin}: {orbit.speed * KMH:.1f} km/h, {amplitude * 1e3:.3f} mm")
             try:
                 branch = compute(on_orbit)
-            except (ShootingError, FlowError) as exc:
+            except (ShootingError, FlowError, EquilibriumError) as exc:
                 warnings.append(f"no branch from {origin}: {exc}")
                 return
             if on_branch is not None:
@@ -327,3 +336,33 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
     service = [r["speed_kmh"] / KMH for r in rows if r["stable"] and r["flange_contact"]]
     return LimitCycles(branches, origins, hopf, rows, v, basis, min(service) if service else None, status,
                        time.perf_counter() - start, warnings)
+
+
+def operating_point_cycles(built: BuiltVehicle, U_y: float, scan_kmh: tuple[float, float, float], *,
+                           flange_start_kmh: list[float] | None = None, max_points: int = 40,
+                           steps: int = STEPS_PER_PERIOD, **callbacks) -> LimitCycles:
+    """Everything at one operating point: the Hopf estimates of the local scan (v_min, v_max, step,
+    km/h; ``built`` with the local contact linearization), the flange starts (km/h; None: just above
+    each local onset, FLANGE_START_FACTOR), and limit_cycles over the scan's range; callbacks as
+    limit_cycles takes them. What the starts gave is in the result's warnings."""
+    from stability.numerics.nonlinear import flange_start_cycle   # imports scipy.signal
+
+    v_min, v_max, step = scan_kmh
+    crossings, onsets = hopf_estimates(built, U_y, v_min, v_max, step)
+    if flange_start_kmh is None:
+        flange_start_kmh = [min(FLANGE_START_FACTOR * v * KMH, v_max) for v in onsets]
+    starts, notes = [], []
+    for v in flange_start_kmh:
+        try:
+            period = flange_start_cycle(built, U_y, v / KMH)
+        except EquilibriumError as exc:
+            notes.append(f"no flange start at {v:.1f} km/h: {exc}")
+            continue
+        if period is None:
+            notes.append(f"the flange start at {v:.1f} km/h settles on no cycle (it decays, or does not settle)")
+        else:
+            starts.append((v / KMH, (period.state[0], period.state[1], period.frequency_hz)))
+    result = limit_cycles(built, U_y, crossings, speed_range_kmh=(v_min, v_max), cycle_starts=starts,
+                          max_points=max_points, steps=steps, **callbacks)
+    result.warnings[:0] = notes
+    return result

@@ -34,7 +34,7 @@ from vehicle.spec import Track
 from stability.numerics.critical import DEFAULT_SCAN_KMH, MAX_SCAN_SPEEDS, CriticalSpeed, critical_speed
 from stability.numerics.equilibrium import KMH
 
-__all__ = ["CASE_KEYS", "SCAN_KEYS", "WIND_SPEED", "WINDS", "DIRECTIONS",
+__all__ = ["CASE_KEYS", "SCAN_KEYS", "limit_cycle_case", "LIMIT_CYCLE_SCAN_KMH", "WIND_SPEED", "WINDS", "DIRECTIONS",
            "SPEED_RANGE_KMH", "MIN_RADIUS", "MAX_CANT", "MAX_CANT_RATIO", "MAX_WIND_SPEED", "CENSORED",
            "OperatingPoint", "operating_point", "study_radius", "track_of", "wind_of", "check_aero_coverage",
            "ResolvedCase", "resolve_case", "case_inputs", "code_version", "CaseRun", "run_case",
@@ -364,3 +364,28 @@ def nonlinear_case(case: dict) -> dict:
             "confirmations": ";".join(f"{c['speed_kmh']:.1f}:{c['verdict']}" for c in d["confirmations"]) or None,
             "ramp": ";".join(f"{p.speed * KMH:.2f}:{p.amplitude * 1e3:.4f}" for p in periods) or None,
             "elapsed_s": d["elapsed_s"], "simulated_s": d["simulated_s"]}
+
+
+LIMIT_CYCLE_SCAN_KMH = (300.0, 600.0, 5.0)   # the limit-cycle study's default scan for Hopf points
+
+
+def limit_cycle_case(case: dict) -> dict:
+    """The periodic solutions of one case as a study row (stability.numerics.limit_cycles.
+    operating_point_cycles, the contact linearized locally for the Hopf points; scan default
+    LIMIT_CYCLE_SCAN_KMH): status, the nonlinear critical speed and its basis, the Hopf points
+    "speed_kmh;…", the folds "speed_kmh:amplitude_mm;…", the branches "origin@speed:amplitude:stable,…|…"
+    (for the figure) and the warnings."""
+    case = {**dict(zip(SCAN_KEYS, LIMIT_CYCLE_SCAN_KMH)), **case, "contact_linearization": "local"}
+    r = resolve_case(case)
+    from stability.numerics.limit_cycles import operating_point_cycles
+
+    result = operating_point_cycles(build(r.model.spec, r.track), r.U_y, r.scan_kmh, max_points=60)
+    d = result.to_dict()
+    branches = "|".join(f"{o}@" + ",".join(f"{v * KMH:.3f}:{a * 1e3:.4f}:{int(s)}" for v, a, s in
+                                           zip(b.speeds, b.amplitudes, b.stable))
+                        for b, o in zip(result.branches, result.origins))
+    return {"status": d["status"], "nonlinear_critical_speed_kmh": d["nonlinear_critical_speed_kmh"],
+            "basis": d["basis"], "service_speed_kmh": d["service_speed_kmh"],
+            "hopf_kmh": ";".join(f"{h['speed_kmh']:.2f}" for h in d["hopf_points"]) or None,
+            "folds": ";".join(f"{p['speed_kmh']:.2f}:{p['amplitude_mm']:.3f}" for p in d["folds"]) or None,
+            "branches": branches or None, "warnings": "; ".join(d["warnings"]) or None, "elapsed_s": d["elapsed_s"]}

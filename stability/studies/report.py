@@ -64,12 +64,13 @@ def _grid_cell(vcr: float, limit: float, kind) -> str:
 
 
 def write_report(path: Path, *, conditions, compare, amplitude, cone, grid, doe, layouts, plan, quick, timings,
-                 machine, parameters, files: set[str], nonlinear=None) -> Path:
+                 machine, parameters, files: set[str], nonlinear=None, cycles=None) -> Path:
     L = _header(quick, machine, parameters)
     L += _linearization_section(conditions, compare)
     L += _conditions_section(conditions, compare, cone, files)
     L += _amplitude_section(amplitude, files)
     L += _nonlinear_section(nonlinear, conditions, compare, amplitude, files)
+    L += _limit_cycle_section(cycles, conditions, compare, files)
     L += _grid_section(grid, plan, files)
     L += _modes_section(conditions, files)
     L += _doe_section(doe, files)
@@ -179,6 +180,34 @@ def _nonlinear_section(nonlinear, conditions, compare, amplitude, files) -> list
                  "bifurcation", "confirmations"], rows)
     L += ["", _cite(files, "Figure", ["figures/fig_bifurcation.png"]),
           _cite(files, "Table", ["tables/nonlinear_critical_speeds.csv"]), ""]
+    return L
+
+
+def _limit_cycle_section(cycles, conditions, compare, files) -> list[str]:
+    L = ["## 1d. Periodic solutions: the nonlinear critical speed (not in the paper)", ""]
+    if cycles is None:
+        return L + ["Not computed in the quick run: run `railhunt reproduce` without `--quick`, or "
+                    "`railhunt limit-cycles` for one condition.", ""]
+    L += ["The periodic solutions of the nonlinear model, by shooting and continuation in speed from the smooth "
+          "Hopf points of the local linearization and from the cycles that flange starts settle on "
+          "(`railhunt limit-cycles`). The nonlinear critical speed is the lowest speed of a stable periodic "
+          "solution; every linear estimate is judged against it (*disagrees*: more than 5 % away). "
+          "*branch_unfinished*: a branch stopped before its end, the speed is an upper bound.", ""]
+    rows = []
+    for wind, r in cycles.items():
+        v = r.get("nonlinear_critical_speed_kmh")
+        cells = [wind, r.get("status") or "error", _f(v, "{:.1f}")]
+        for c in (conditions[wind], compare[wind]):
+            x = c.critical_speed_kmh
+            d = None if x is None or v is None else 100 * (x / v - 1)
+            cells.append("—" if x is None else f"{x:.1f}" + ("" if d is None else
+                                                             f" ({d:+.1f} %{', disagrees' if abs(d) > 5 else ''})"))
+        cells += [r.get("folds") or "—", r.get("basis") or r.get("error") or "—"]
+        rows.append(cells)
+    lin = [f"{c.linearization[0]} (km/h, vs nonlinear)" for c in (conditions["none"], compare["none"])]
+    L += _table(["wind", "status", "nonlinear critical speed (km/h)", *lin, "folds (km/h:mm)", "basis"], rows)
+    L += ["", _cite(files, "Figure", ["figures/fig_limit_cycles.png"]),
+          _cite(files, "Table", ["tables/limit_cycles.csv"]), ""]
     return L
 
 

@@ -125,16 +125,20 @@ def reproduce(out: Path, *, quick: bool = False, jobs: int = 1, overrides: dict 
         layouts = timed("layout comparison", layout_comparison, MODEL, overrides, plan.layouts, 6000.0, 0.06,
                         plan.compare_winds, csv_path=o.case_log("layouts"), **study)
         _layout_outputs(o, layouts, plan)
-        nonlinear = None
+        nonlinear = cycles = None
         if not quick:   # minutes of time integration: the full study only
             nonlinear = timed("nonlinear critical speed by time integration, three wind conditions",
                               nonlinear_conditions, conditions, compare, overrides, csv_path=o.case_log("nonlinear"),
                               **study)
             _nonlinear_outputs(o, nonlinear, conditions, compare, amplitude)
+            cycles = timed("periodic solutions (limit cycles), three wind conditions", limit_cycle_conditions,
+                           conditions, overrides, csv_path=o.case_log("limit_cycles"), **study)
+            _limit_cycle_outputs(o, cycles, conditions, compare)
     machine = f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}, jobs={jobs}"
     report = write_report(o.directory / "report.md", conditions=conditions, compare=compare, amplitude=amplitude,
                           cone=(conicity, cone),
-                          grid=grid, doe=doe, layouts=layouts, nonlinear=nonlinear, plan=plan, quick=quick,
+                          grid=grid, doe=doe, layouts=layouts, nonlinear=nonlinear, cycles=cycles, plan=plan,
+                          quick=quick,
                           timings=timings,
                           machine=machine, parameters=conditions["none"].run.model.parameters, files=o.written())
     o.files.append(report)
@@ -156,6 +160,50 @@ def nonlinear_conditions(conditions, compare, overrides: dict, *, csv_path=None,
                       "v_start_kmh": round(v, 2)})
     rows = run_study(nonlinear_case, cases, csv_path=csv_path, desc="nonlinear", **study)
     return dict(zip(conditions, rows))
+
+
+def limit_cycle_conditions(conditions, overrides: dict, *, csv_path=None, **study) -> dict[str, dict]:
+    """The periodic solutions (stability.studies.cases.limit_cycle_case) of each wind condition at
+    R 6000 m, cant 0.06 m: wind → row."""
+    from stability.studies.cases import limit_cycle_case
+
+    cases = [{"model": MODEL, **{k: v for k, v in overrides.items() if k != "contact_linearization"},
+              "radius": 6000.0, "cant": 0.06, "wind_speed": WINDS[wind]} for wind in conditions]
+    rows = run_study(limit_cycle_case, cases, csv_path=csv_path, desc="limit cycles", **study)
+    return dict(zip(conditions, rows))
+
+
+def _limit_cycle_outputs(o: Outputs, cycles: dict, conditions, compare) -> None:
+    """fig_limit_cycles.png (one panel per wind: the branches, stable solid, the linear speeds) and
+    tables/limit_cycles.csv."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.0 * len(cycles), 4.4), layout="constrained")
+    for ax, (wind, row) in zip(fig.subplots(1, len(cycles), squeeze=False)[0], cycles.items()):
+        for i, text in enumerate(filter(None, (row.get("branches") or "").split("|"))):
+            origin, _, points = text.partition("@")
+            v, a, stable = (np.array(x, dtype=float) for x in zip(*(p.split(":") for p in points.split(","))))
+            for k in range(len(v) - 1):
+                ax.plot(v[k:k + 2], a[k:k + 2], "-" if stable[k] and stable[k + 1] else "--", color=f"C{i}",
+                        label=origin if k == 0 else None)
+        for c in (conditions[wind], compare[wind]):
+            if c.critical_speed_kmh is not None:
+                ax.axvline(c.critical_speed_kmh, ls=":", color="0.4")
+                ax.annotate(f"{c.linearization[0]} {c.critical_speed_kmh:.1f}", (c.critical_speed_kmh, 0),
+                            rotation=90, fontsize=7, va="bottom")
+        v_nl = row.get("nonlinear_critical_speed_kmh")
+        ax.set_title(f"{wind}: {row.get('status')}" + ("" if v_nl is None else f", {v_nl:.1f} km/h"), fontsize=9)
+        ax.set_xlabel(plots.SPEED_LABEL)
+        ax.set_ylabel("largest wheelset amplitude (mm)")
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    o.figure("fig_limit_cycles", fig)
+    o.table("limit_cycles", ["wind", "status", "nonlinear_critical_speed_kmh", "basis", "hopf_kmh", "folds",
+                             "service_speed_kmh", "warnings"],
+            [[w, r.get("status"), r.get("nonlinear_critical_speed_kmh"), r.get("basis") or r.get("error"),
+              r.get("hopf_kmh"), r.get("folds"), r.get("service_speed_kmh"), r.get("warnings")]
+             for w, r in cycles.items()])
 
 
 def _nonlinear_outputs(o: Outputs, nonlinear: dict, conditions, compare, amplitude) -> None:

@@ -84,8 +84,7 @@ def _resume(path, key) -> dict:
 def run(args) -> CommandResult:
     from tqdm import tqdm
 
-    from stability.numerics.limit_cycles import FLANGE_START_FACTOR, hopf_estimates, limit_cycles
-    from stability.numerics.nonlinear import flange_start_cycle
+    from stability.numerics.limit_cycles import operating_point_cycles
     from stability.studies.amplitude import amplitude_curve, check_amplitudes
     from stability.studies.cases import case_inputs, resolve_case, study_radius
     from vehicle.builder import build
@@ -114,14 +113,6 @@ def run(args) -> CommandResult:
     done = {} if state_path is None else _resume(state_path, key)
     linear = linear_speeds(case)
     built = build(r.model.spec, r.track)
-    crossings, onsets = hopf_estimates(built, r.U_y, v_min, v_max, step)
-    if flange_speeds is None:
-        flange_speeds = [min(FLANGE_START_FACTOR * v * KMH, v_max) for v in onsets]
-    starts = []
-    for v in flange_speeds:
-        period = flange_start_cycle(built, r.U_y, v / KMH)
-        if period is not None:
-            starts.append((v / KMH, (period.state[0], period.state[1], period.frequency_hz)))
     csv_path = None if args.out is None else args.out / "limit_cycles.csv"
     rows_file = {"writer": None, "handle": None}
     resumed_rows = [row for _, rows in done.values() for row in rows]
@@ -138,8 +129,7 @@ def run(args) -> CommandResult:
         rows_file["handle"].flush()
 
     saved = {origin: {"branch": b.to_dict(states=True), "rows": rows} for origin, (b, rows) in done.items()}
-    with tqdm(total=args.max_points * max(1, len(crossings) + 2 * len(starts)), desc="limit cycles", unit="orbit",
-              disable=args.no_progress) as bar:
+    with tqdm(desc="limit cycles", unit="orbit", disable=args.no_progress) as bar:
         def progress(text):
             bar.set_postfix_str(text, refresh=False)
             bar.update(1)
@@ -151,9 +141,9 @@ def run(args) -> CommandResult:
             state_path.write_text(json.dumps({"key": key, "branches": saved}, default=float))
 
         try:
-            result = limit_cycles(built, r.U_y, crossings, speed_range_kmh=(v_min, v_max), cycle_starts=starts,
-                                  max_points=args.max_points, steps=args.steps_per_period, on_row=on_row,
-                                  progress=progress, done=done, on_branch=on_branch)
+            result = operating_point_cycles(built, r.U_y, r.scan_kmh, flange_start_kmh=flange_speeds,
+                                            max_points=args.max_points, steps=args.steps_per_period, on_row=on_row,
+                                            progress=progress, done=done, on_branch=on_branch)
         finally:
             if rows_file["handle"] is not None:
                 rows_file["handle"].close()

@@ -11,7 +11,9 @@ the start). G(y) = (x_N − x0, c·(x0 − a)) has n + 1 rows and the n + 2 unkn
   residual falls fast (chord), renewed otherwise; converged at every |r_i| ≤ tolerance·scale_i;
 * step control: ds × 1.5 after ≤ GROW_ITERATIONS iterations (up to ds_max), halved after more than
   SHRINK_ITERATIONS, after a failure, a turn of the tangent by more than MAX_TURN or a correction
-  longer than MAX_CORRECTION·ds (a jump to another part of the branch); the branch ends below ds_min.
+  longer than MAX_CORRECTION·ds (a jump to another part of the branch); below CORNER_STEP·ds_min
+  neither guard holds (a corner of the branch, where an orbit reaches a kink of F, turns the tangent
+  at any step; it is marked ``corner``); the branch ends below ds_min.
 
 Special points, each located by a secant on its test function along the branch (re-stepping from
 the orbit before it):
@@ -42,6 +44,7 @@ __all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "
 
 MAX_TURN = 0.8          # smallest t·t_prev accepted between consecutive tangents (cos ≈ 37°)
 MAX_CORRECTION = 0.5    # largest |z − z_p| accepted, × ds: a corrector that went further may have jumped branches
+CORNER_STEP = 8         # at steps below this × ds_min both guards are off: the branch has a corner there
 MAX_CORRECTOR = 10      # corrector iterations before a step is retried with ds/2
 CHORD_CONTRACTION = 0.2 # a chord iteration that reduces the residual less than this renews the matrix
 REFINE_ITERATIONS = 4   # secant steps locating a special point
@@ -409,7 +412,7 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
             branch.end_reason = f"max_points = {options.max_points} reached"
             break
         try:
-            new, iterations = _step(problem, point, ds)
+            new, iterations = _step(problem, point, ds, guard=ds > CORNER_STEP * options.ds_min)
         except FlowError as error:
             if ds / 2 < options.ds_min:
                 branch.end_reason = f"the system refused the orbit: {error}"
@@ -423,6 +426,12 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
             ds /= 2
             continue
         index = len(branch.orbits) - 1
+        if new.tangent @ point.tangent < MAX_TURN:
+            branch.points.append(SpecialPoint("corner", new.orbit.speed, new.amplitude, new.orbit.frequency_hz,
+                                              (point.orbit.speed, new.orbit.speed), False, index,
+                                              "the tangent turned by "
+                                              f"{np.degrees(np.arccos(np.clip(new.tangent @ point.tangent, -1, 1))):.0f}°"
+                                              " (a kink of the right-hand side on the orbit)"))
         tv = _speed_component(problem)
         if np.sign(tv(new)) != np.sign(tv(point)) and tv(point) != 0:
             fold = _locate(problem, point, new, ds, "fold", tv, index)
