@@ -122,18 +122,13 @@ is therefore located again on a fine branch (:func:`refine_fold`, fixed arclengt
 from __future__ import annotations
 
 import argparse
-import contextlib
-import ctypes
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass, field
 
-if __name__ == "__main__":     # 14×14 solves: BLAS threads only contend (see single_threaded_blas)
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 import scipy.optimize
@@ -144,7 +139,7 @@ from stability.numerics.orbits import (Branch, ContinuationOptions, FunctionSyst
 __all__ = ["Parameters", "DEFAULT", "NAMES", "SCALE", "STEPS", "STABLE_SPEED", "matrices", "creep_forces",
            "flange_force", "rhs", "fast_functions", "jacobian", "linear_jacobian", "max_real_part", "HopfPoint",
            "hopf_point", "amplitude", "system", "continuation_options", "HOPF_EPSILON", "hopf_branch", "fold_index",
-           "FoldPoint", "FOLD_DS", "refine_fold", "orbit_at", "single_threaded_blas", "summary", "main"]
+           "FoldPoint", "FOLD_DS", "refine_fold", "orbit_at", "summary", "main"]
 
 NAMES = ["y1", "psi1", "y2", "psi2", "y_frame", "psi_frame", "phi_frame",
          "y1_dot", "psi1_dot", "y2_dot", "psi2_dot", "y_frame_dot", "psi_frame_dot", "phi_frame_dot"]
@@ -401,9 +396,8 @@ def hopf_branch(p: Parameters = DEFAULT, *, steps: int = STEPS, top_speed: float
     """The branch born at the Hopf point: down to the fold, up the stable flange-contact branch."""
     hopf = hopf or hopf_point(p)
     options = options or continuation_options(hopf.speed, top_speed, steps)
-    with single_threaded_blas():
-        return branch_from_hopf(system(p), np.zeros(14), hopf.speed, hopf.vector, hopf.omega, HOPF_EPSILON,
-                                options=options, progress=progress)
+    return branch_from_hopf(system(p), np.zeros(14), hopf.speed, hopf.vector, hopf.omega, HOPF_EPSILON,
+                            options=options, progress=progress)
 
 
 def fold_index(branch: Branch) -> int:
@@ -452,8 +446,7 @@ def refine_fold(branch: Branch, p: Parameters = DEFAULT, *, ds: float = FOLD_DS,
                                   steps=start.steps)
     fine = Branch()
     for _ in range(MAX_FOLD_ROUNDS):          # on until the fold is passed (an interpolated coarse fold may be far)
-        with single_threaded_blas():
-            part = continue_branch(system(p), start, direction=-1, options=options)
+        part = continue_branch(system(p), start, direction=-1, options=options)
         offset = len(fine.orbits) - (1 if fine.orbits else 0)
         fine.orbits += part.orbits[1:] if fine.orbits else part.orbits
         fine.amplitudes += part.amplitudes[1:] if fine.amplitudes else part.amplitudes
@@ -479,48 +472,7 @@ def orbit_at(branch: Branch, speed: float, *, stable: bool = True, p: Parameters
     k = fold_index(branch)
     part = branch.orbits[k:] if stable else branch.orbits[:k]
     start = min(part, key=lambda o: abs(o.speed - speed))
-    with single_threaded_blas():
-        return periodic_orbit(system(p), start.x0, start.period, speed, steps=steps or start.steps)
-
-
-@contextlib.contextmanager
-def single_threaded_blas():
-    """One OpenBLAS thread inside the block, restored after it.
-
-    The machinery solves 14×14 systems with 16 right-hand sides at every trapezoidal step; with
-    OpenBLAS threads on a loaded 2-core machine those took 20× as long (0.73 vs 0.036 s for a
-    100-step sensitivity run). Calls the loaded OpenBLAS copies' own set_num_threads (as
-    threadpoolctl does); does nothing where there is none (or no /proc/self/maps)."""
-    restore = []
-    try:
-        with open("/proc/self/maps") as maps:
-            paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and "/" in line})
-    except OSError:
-        paths = []
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for prefix in ("scipy_openblas_", "openblas_"):
-            for suffix in ("64_", ""):
-                try:
-                    get = getattr(lib, f"{prefix}get_num_threads{suffix}")
-                    put = getattr(lib, f"{prefix}set_num_threads{suffix}")
-                except AttributeError:
-                    continue
-                get.restype = ctypes.c_int
-                restore.append((put, int(get())))
-                put(ctypes.c_int(1))
-                break
-            else:
-                continue
-            break
-    try:
-        yield
-    finally:
-        for put, n in restore:
-            put(ctypes.c_int(n))
+    return periodic_orbit(system(p), start.x0, start.period, speed, steps=steps or start.steps)
 
 
 def summary(p: Parameters = DEFAULT, *, steps: int = STEPS, stable_speed: float = STABLE_SPEED) -> dict:

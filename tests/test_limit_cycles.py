@@ -184,3 +184,12 @@ def test_straight_track_branch_folds_confirmed_by_time_integration_and_converged
         verdicts[factor] = periods[-1].amplitude / periods[0].amplitude
     assert verdicts[1.003] > 0.9          # keeps its cycle
     assert verdicts[0.997] < 0.5          # loses it
+    # another phase condition (a section a third of a period later) gives the same orbit
+    from stability.numerics.orbits import flow_section, periodic_orbit
+
+    upper = max((o for o in branch.orbits if o.stable), key=lambda o: o.speed)
+    k = upper.steps // 3
+    again = periodic_orbit(system, upper.trajectory[k], upper.period, upper.speed, steps=upper.steps,
+                           section=flow_section(system, upper.trajectory[k], upper.speed), tolerance=1e-7)
+    assert again.period == pytest.approx(upper.period, rel=1e-4)
+    assert system.amplitude(again.trajectory) == pytest.approx(system.amplitude(upper.trajectory), rel=1e-2)

@@ -135,7 +135,7 @@ def _module(name_or_path: str) -> ModuleType:
         raise ValueError(f"model = {name_or_path!r}: expected a model name or the path of a .py file")
     path = Path(name_or_path)
     known = sorted(p.stem for p in Path(__file__).resolve().parent.parent.joinpath("models").glob("*.py")
-                   if not p.stem.startswith("_"))
+                   if not p.stem.startswith("_") and "\ndef build(" in p.read_text())   # vehicles, not benchmarks
     if path.suffix == ".py":
         if not path.exists():
             raise FileNotFoundError(f"model script {path} does not exist")

@@ -27,7 +27,7 @@ from vehicle.builder import BuiltVehicle
 from stability.numerics.equilibrium import KMH, EquilibriumError, continue_to
 from stability.numerics.linear import MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ
 from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, Orbit, ShootingError, branch_from_hopf,
-                                       continue_branch, periodic_orbit)
+                                       continue_branch, hopf_start, periodic_orbit)
 from stability.numerics.vehicle_system import VehicleSystem
 
 __all__ = ["HopfPoint", "LimitCycles", "operating_point_cycles", "hopf_estimates", "hopf_points", "hopf_branch", "FLANGE_START_FACTOR", "cycle_branches", "limit_cycles", "orbit_row",
@@ -39,7 +39,9 @@ STEPS_PER_PERIOD = 100     # trapezoidal steps per period of an orbit
 HOPF_XTOL = 1e-4           # m/s: Brent's tolerance on a Hopf speed
 JUMP = 0.05                # a real part changing by more than this × the frequency (rad/s) across the bracket jumped
 STATUSES = ("found", "no_stable_cycle", "branch_unfinished")
-FLANGE_START_FACTOR = 1.01  # default flange starts: this × each local onset
+FLANGE_START_FACTOR = 1.01  # default time-integration starts: this × each local onset
+MODE_START = 0.1            # a start on the unstable mode: its largest component this × the state's scale (0.1 mm)
+CYCLE_THRESHOLD = 1e-5      # m: a start whose motion falls below this has decayed (the small cycles are 0.05 mm)
 
 
 @dataclass
@@ -181,8 +183,8 @@ def orbit_row(system: VehicleSystem, orbit: Orbit, amplitude: float, branch: str
 
 @dataclass
 class LimitCycles:
-    """The branches of one operating point with their origins ('hopf 502.6 km/h', 'cycle 480 km/h
-    up'), the Hopf points, every orbit's row (orbit_row), the nonlinear critical speed (m/s, None when
+    """The branches of one operating point with their origins ('hopf 502.6 km/h', 'flange start
+    480.0 km/h up'), the Hopf points, every orbit's row (orbit_row), the nonlinear critical speed (m/s, None when
     no stable orbit was found), how it was found (``basis``), the lowest speed of a stable cycle in
     flange contact (``service_speed``), the status (STATUSES) and the time taken."""
 
@@ -274,14 +276,15 @@ def _on_branch(branches: list[Branch], origins: list[str], speed: float, amplitu
 
 def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, speed_range_kmh: tuple[float, float],
                  cycle_starts: list[tuple[float, tuple]] = (), max_points: int = 40, steps: int = STEPS_PER_PERIOD,
-                 on_row=None, progress=None, done: dict | None = None, on_branch=None) -> LimitCycles:
+                 on_row=None, progress=None, done: dict | None = None, on_branch=None,
+                 system: VehicleSystem | None = None) -> LimitCycles:
     """Branches from the Hopf points near ``crossings`` (m/s) and from ``cycle_starts`` ((speed,
-    (q, v, frequency_hz)) of settled time-integration cycles), each row passed to on_row(row) as
+    (q, v, frequency_hz), label) of settled time-integration cycles, label e.g. 'flange'), each row passed to on_row(row) as
     computed; progress(text) after each orbit; ``done``: {origin: (Branch, rows)} already computed
     (resume: orbits.Branch.from_dict); on_branch(origin, branch, rows) after each branch computed.
     A cycle start whose orbit lies on a branch computed already (ON_BRANCH) is not followed again."""
     start = time.perf_counter()
-    system = VehicleSystem(built, U_y)
+    system = VehicleSystem(built, U_y) if system is None else system
     options = default_options(speed_range_kmh, max_points, steps)
     skipped = []
     hopf = hopf_points(system, list(crossings), skipped=skipped)
@@ -317,20 +320,21 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
 
     for h in hopf:
         follow(f"hopf {h.speed * KMH:.1f} km/h", lambda cb, h=h: hopf_branch(system, h, options, on_orbit=cb))
-    for speed, (q, v, f) in cycle_starts:
+    for speed, (q, v, f), label in cycle_starts:
+        where = f"{label} start {speed * KMH:.1f} km/h"
         try:
             orbit = cycle_from_state(system, q, v, f, speed, steps)
         except (ShootingError, FlowError) as exc:
-            warnings.append(f"the cycle of the time integration at {speed * KMH:.1f} km/h is no periodic orbit: {exc}")
+            warnings.append(f"the cycle of the time integration from the {where} is no periodic orbit: {exc}")
             continue
         amplitude = system.amplitude(orbit.trajectory)
         host = _on_branch(branches, origins, orbit.speed, amplitude)
         if host is not None:
-            warnings.append(f"the cycle of the time integration at {speed * KMH:.1f} km/h ({amplitude * 1e3:.3f} mm) "
-                            f"lies on the branch from {host}")
+            warnings.append(f"the cycle of the time integration from the {where} ({amplitude * 1e3:.3f} mm) lies on the "
+                            f"branch from {host}")
             continue
         for d, name in ((+1.0, "up"), (-1.0, "down")):
-            follow(f"cycle {speed * KMH:.1f} km/h {name}",
+            follow(f"{where} {name}",
                    lambda cb, d=d, orbit=orbit: continue_branch(system, orbit, direction=d, options=options, on_orbit=cb))
     v, basis, status = _critical(branches, origins)
     service = [r["speed_kmh"] / KMH for r in rows if r["stable"] and r["flange_contact"]]
@@ -338,31 +342,55 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
                        time.perf_counter() - start, warnings)
 
 
+def _mode_start(system: VehicleSystem, speed: float, amplitude: float) -> tuple:
+    """(q, q̇, q̈) at the equilibrium at ``speed`` (which the system holds) plus its least damped
+    oscillatory mode, scaled so that its largest component is ``amplitude`` × the state's scale."""
+    x = system.equilibrium_state()
+    values, vectors = np.linalg.eig(system.jacobian(x, speed))
+    b = _band(values)
+    k = b[np.argmax(values[b].real)]
+    x0, _ = hopf_start(x, vectors[:, k], values[k].imag, amplitude, system.scale)
+    return system.ode2_state(x0, speed)
+
+
 def operating_point_cycles(built: BuiltVehicle, U_y: float, scan_kmh: tuple[float, float, float], *,
                            flange_start_kmh: list[float] | None = None, max_points: int = 40,
                            steps: int = STEPS_PER_PERIOD, **callbacks) -> LimitCycles:
     """Everything at one operating point: the Hopf estimates of the local scan (v_min, v_max, step,
-    km/h; ``built`` with the local contact linearization), the flange starts (km/h; None: just above
-    each local onset, FLANGE_START_FACTOR), and limit_cycles over the scan's range; callbacks as
-    limit_cycles takes them. What the starts gave is in the result's warnings."""
-    from stability.numerics.nonlinear import flange_start_cycle   # imports scipy.signal
+    km/h; ``built`` with the local contact linearization), the time-integration starts, and
+    limit_cycles over the scan's range; callbacks as limit_cycles takes them. Starts: at each speed
+    of ``flange_start_kmh`` the flange start; None (default): just above each local onset
+    (FLANGE_START_FACTOR) the flange start and a start on the unstable mode at MODE_START × the
+    state's scale, each run until its cycle settles (or decays below CYCLE_THRESHOLD). What the
+    starts gave is in the result's warnings."""
+    from stability.numerics.nonlinear import settled_cycle   # imports scipy.signal
 
     v_min, v_max, step = scan_kmh
     crossings, onsets = hopf_estimates(built, U_y, v_min, v_max, step)
+    system = VehicleSystem(built, U_y)
     if flange_start_kmh is None:
-        flange_start_kmh = [min(FLANGE_START_FACTOR * v * KMH, v_max) for v in onsets]
+        plan = [(min(FLANGE_START_FACTOR * v * KMH, v_max), kind) for v in onsets for kind in ("flange", "mode")]
+    else:
+        plan = [(v, "flange") for v in flange_start_kmh]
     starts, notes = [], []
-    for v in flange_start_kmh:
+    for v, kind in plan:
+        V = v / KMH
         try:
-            period = flange_start_cycle(built, U_y, v / KMH)
+            if kind == "mode":
+                continue_to(built, V, U_y)
+                start = _mode_start(system, V, MODE_START)
+            else:
+                start = None
+            period = settled_cycle(built, U_y, V, start, threshold=CYCLE_THRESHOLD)
         except EquilibriumError as exc:
-            notes.append(f"no flange start at {v:.1f} km/h: {exc}")
+            notes.append(f"no {kind} start at {v:.1f} km/h: {exc}")
             continue
         if period is None:
-            notes.append(f"the flange start at {v:.1f} km/h settles on no cycle (it decays, or does not settle)")
+            notes.append(f"the {kind} start at {v:.1f} km/h settles on no cycle above {CYCLE_THRESHOLD * 1e3:g} mm "
+                         "(it decays, or does not settle)")
         else:
-            starts.append((v / KMH, (period.state[0], period.state[1], period.frequency_hz)))
+            starts.append((V, (period.state[0], period.state[1], period.frequency_hz), kind))
     result = limit_cycles(built, U_y, crossings, speed_range_kmh=(v_min, v_max), cycle_starts=starts,
-                          max_points=max_points, steps=steps, **callbacks)
+                          max_points=max_points, steps=steps, system=system, **callbacks)
     result.warnings[:0] = notes
     return result

@@ -67,7 +67,7 @@ from stability.numerics import en14363
 from stability.numerics.equilibrium import KMH, continue_to, in_flange, solve_equilibrium, start_from
 
 __all__ = ["NonlinearCriticalSpeed", "Period", "Confirmation", "Simulation", "nonlinear_critical_speed",
-           "default_start", "default_ramp", "bifurcation_type", "run_periods", "flange_start_cycle", "STATUSES",
+           "default_start", "default_ramp", "bifurcation_type", "run_periods", "settled_cycle", "STATUSES",
            "THRESHOLD", "STEP", "START_FACTOR",
            "RAMP_PER_PERIOD"]
 
@@ -422,18 +422,19 @@ def _start_state(sim: Simulation, equilibrium: np.ndarray) -> tuple:
     return q, np.zeros_like(q), np.zeros_like(q)
 
 
-def flange_start_cycle(built: BuiltVehicle, U_y: float, speed: float, *, step: float = STEP,
-                       threshold: float = THRESHOLD) -> Period | None:
-    """The steady cycle that a constant-speed run at ``speed`` (m/s) from the flange start
-    (_start_state, about the equilibrium at that speed) settles on within SETTLE_MAX_S: its last
-    period (with its end state), or None when the motion decays below ``threshold``, does not
-    settle, or the run fails. The system keeps the equilibrium at ``speed`` as its initial state."""
+def settled_cycle(built: BuiltVehicle, U_y: float, speed: float, start: tuple | None = None, *, step: float = STEP,
+                  threshold: float = THRESHOLD) -> Period | None:
+    """The steady cycle that a constant-speed run at ``speed`` (m/s) settles on within SETTLE_MAX_S
+    from ``start`` ((q, q̇, q̈) of all ODE2 coordinates; None: the flange start, _start_state, about
+    the equilibrium at that speed): its last period (with its end state), or None when the motion
+    decays below ``threshold``, does not settle, or the run fails. The system keeps the
+    equilibrium at ``speed`` as its initial state."""
     continue_to(built, speed, U_y)
     coordinates = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
-    equilibrium = np.array(coordinates)
     sim = Simulation(built, U_y, step, tqdm(disable=True))
     try:
-        periods, _, ok = run_periods(sim, _start_state(sim, equilibrium), lambda t: speed, SETTLE_MAX_S,
+        state = _start_state(sim, np.array(coordinates)) if start is None else start
+        periods, _, ok = run_periods(sim, state, lambda t: speed, SETTLE_MAX_S,
                                      lambda ps: _steady(ps) or _dead(ps, threshold))
     finally:
         start_from(built, (speed, U_y), coordinates)

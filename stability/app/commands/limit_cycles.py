@@ -33,8 +33,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--flange-start", default="auto", metavar="KMH,...",
                         help="speeds (km/h) at which a constant-speed time integration starts from the leading "
                              "wheelset on its flange; the cycle it settles on is followed as a branch unless it "
-                             "lies on one already ('auto', the default: just above each sign change of the local "
-                             "linearization that makes a mode unstable; 'none': no time integration)")
+                             "lies on one already ('auto', the default: at 1.01 × each sign change of the local "
+                             "linearization that makes a mode unstable, a flange start and a start on the unstable "
+                             "mode at 0.1 mm; 'none': no time integration)")
     parser.add_argument("--amplitudes", default="none", metavar="MM,...",
                         help="amplitudes of a describing-function curve V_cr(A) overlaid on the figure, mm "
                              "(default none)")
@@ -90,7 +91,7 @@ def run(args) -> CommandResult:
     from vehicle.builder import build
 
     from .amplitude import parse_amplitudes
-    from .nonlinear import linear_speeds
+    from .nonlinear import bifurcation_figure, linear_speeds
 
     case = case_of(args)
     flange_speeds = parse_speeds(args.flange_start)
@@ -163,26 +164,11 @@ def run(args) -> CommandResult:
             files.append(csv_path)
         curve = (amplitude_curve({**case, "radius": study_radius(r.track.radius)}, amplitudes, progress=False,
                                  names=CLI_NAMES) if amplitudes else None)
-        files.append(write_figure(args.out, result, linear, curve,
-                                  f"{r.model.name}, R = {r.track.radius:g} m, cant {r.track.cant:g} m, wind "
-                                  f"{data['operating_point']['wind']} {r.wind.speed:g} m/s"))
+        files.append(bifurcation_figure(args.out, result, linear, curve,
+                                        f"{r.model.name}, R = {r.track.radius:g} m, cant {r.track.cant:g} m, wind "
+                                        f"{data['operating_point']['wind']} {r.wind.speed:g} m/s", figsize=(7.5, 5)))
     return CommandResult(data, "\n".join(text_lines(data) + [f"wrote {f}" for f in files]), files,
                          exit_code=0 if result.branches else 1)
-
-
-def write_figure(out, result, linear: dict, curve, title: str):
-    """fig_bifurcation.png in ``out``: the branches, the linear speeds and the describing-function curve."""
-    from matplotlib.figure import Figure
-
-    points = None if curve is None else curve.critical_points()
-    curves = {"quasi-linear": points} if points and points[0] else None
-    lin = {m: x["critical_speed_kmh"] for m, x in linear.items() if x["critical_speed_kmh"] is not None}
-    fig = Figure(figsize=(7.5, 5), layout="constrained")
-    ax = result.plot(fig.add_subplot(), linear=lin, curves=curves)
-    ax.set_title(title, fontsize=9)
-    path = out / "fig_bifurcation.png"
-    fig.savefig(path, dpi=120)
-    return path
 
 
 def text_lines(data: dict) -> list[str]:

@@ -9,7 +9,7 @@ from stability.numerics.equilibrium import KMH
 from .options import CLI_NAMES, SPEED_KMH, add_model_arguments, add_scan_arguments, case_of, number, write_json
 from .result import CommandResult
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "text_lines", "linear_speeds"]
+__all__ = ["NAME", "HELP", "add_arguments", "run", "text_lines", "linear_speeds", "bifurcation_figure"]
 
 NAME = "nonlinear"
 HELP = "nonlinear critical speed: start on a limit cycle, ramp the speed down until it dies (time integration)"
@@ -132,14 +132,7 @@ def write_outputs(out, result, linear: dict, curve, title: str) -> list:
             writer.writeheader()
             writer.writerows({k: "" if v is None else v for k, v in row.items()} for row in rows)
         files.append(path)
-    points = None if curve is None else curve.critical_points()
-    curves = {"quasi-linear": points} if points and points[0] else None
-    lin = {m: x["critical_speed_kmh"] for m, x in linear.items() if x["critical_speed_kmh"] is not None}
-    fig = Figure(figsize=(7, 4.6), layout="constrained")
-    ax = result.plot(fig.add_subplot(), curves=curves, linear=lin)
-    ax.set_title(title, fontsize=9)
-    fig.savefig(out / "fig_bifurcation.png", dpi=120)
-    files.append(out / "fig_bifurcation.png")
+    files.append(bifurcation_figure(out, result, linear, curve, title))
     if result.ramp and result.limits.get("f0_hz"):
         fig = Figure(figsize=(7, 6.4), layout="constrained")
         top, bottom = fig.subplots(2, 1)
@@ -156,6 +149,22 @@ def write_outputs(out, result, linear: dict, curve, title: str) -> list:
         fig.savefig(out / "fig_en14363.png", dpi=120)
         files.append(out / "fig_en14363.png")
     return files
+
+
+def bifurcation_figure(out, result, linear: dict, curve, title: str, figsize=(7, 4.6)):
+    """fig_bifurcation.png in ``out``: ``result.plot`` (a ramp or computed branches) with the linear
+    speeds and the describing-function curve V_cr(A) (``curve``, or None); its path."""
+    from matplotlib.figure import Figure
+
+    points = None if curve is None else curve.critical_points()
+    curves = {"quasi-linear": points} if points and points[0] else None
+    lin = {m: x["critical_speed_kmh"] for m, x in linear.items() if x["critical_speed_kmh"] is not None}
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax = result.plot(fig.add_subplot(), curves=curves, linear=lin)
+    ax.set_title(title, fontsize=9)
+    path = out / "fig_bifurcation.png"
+    fig.savefig(path, dpi=120)
+    return path
 
 
 def text_lines(data: dict) -> list[str]:
