@@ -47,6 +47,7 @@ MAX_CORRECTION = 0.5    # largest |z − z_p| accepted, × ds: a corrector that 
 CORNER_STEP = 8         # at steps below this × ds_min both guards are off: the branch has a corner there
 MAX_CORRECTOR = 10      # corrector iterations before a step is retried with ds/2
 CHORD_CONTRACTION = 0.2 # a chord iteration that reduces the residual less than this renews the matrix
+DIVERGED = 100          # a corrector whose residual grows to this × its smallest so far has diverged
 REFINE_ITERATIONS = 4   # secant steps locating a special point
 GROW_ITERATIONS = 4     # a step whose corrector took at most this many iterations: the next ds × 1.5
 SHRINK_ITERATIONS = 6   # more than this: the next ds / 2
@@ -263,7 +264,7 @@ def _correct(problem: _Problem, z_pred, t, J, section: Section, options: Continu
     """Newton from z_pred on (G, t·(z − z_pred)) = 0; returns (z, flow with sensitivities at z,
     iterations). Chord iterations with J while the residual falls by CHORD_CONTRACTION, else J renewed."""
     z = z_pred.copy()
-    previous, renew = np.inf, False
+    previous, smallest, renew = np.inf, np.inf, False
     for iteration in range(MAX_CORRECTOR + 1):
         flow = problem.run(z, sensitivities=renew)
         R = np.append(problem.residual(z, flow, section), t @ (z - z_pred))
@@ -272,8 +273,9 @@ def _correct(problem: _Problem, z_pred, t, J, section: Section, options: Continu
             return z, flow if flow.monodromy is not None else problem.run(z, sensitivities=True), iteration
         if iteration == MAX_CORRECTOR:
             break
-        if size > 4 * previous:
-            raise ShootingError(f"the corrector diverged (residual {previous:.3g} → {size:.3g})")
+        smallest = min(smallest, size)
+        if size > DIVERGED * smallest:
+            raise ShootingError(f"the corrector diverged (residual {smallest:.3g} → {size:.3g})")
         if renew:
             J = problem.jacobian(flow, section)
         renew = size > CHORD_CONTRACTION * previous      # this iteration contracted slowly: renew next
