@@ -193,3 +193,13 @@ def test_straight_track_branch_folds_confirmed_by_time_integration_and_converged
                            section=flow_section(system, upper.trajectory[k], upper.speed), tolerance=1e-7)
     assert again.period == pytest.approx(upper.period, rel=1e-4)
     assert system.amplitude(again.trajectory) == pytest.approx(system.amplitude(upper.trajectory), rel=1e-2)
+
+
+def test_right_hand_side_holds_its_speed_when_other_code_moves_the_operating_point(curve):
+    built, system = curve
+    x = system.equilibrium_state()
+    V = built.speed
+    before = system.rhs(x, V)
+    built.set_operating_point(V + 10.0, system.U_y)        # e.g. an equilibrium continuation or a time integration
+    np.testing.assert_array_equal(system.rhs(x, V), before)
+    assert not np.allclose(system.rhs(x, V + 10.0), before)

@@ -56,7 +56,6 @@ class VehicleSystem:
         ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.solver.InitializeSolver(mbs, ss)
-        self._speed = None
         self.wheelsets = list(built.wheel_rail)
         self._elements = [built.wheel_rail[n] for n in self.wheelsets]
         self._node_index = [mbs.GetNodeODE2Index(built.nodes[n]) for n in self.wheelsets]
@@ -69,7 +68,7 @@ class VehicleSystem:
         self._y_lo = np.array([e.y_range[0] for e in self._elements])
         self._y_hi = np.array([e.y_range[1] for e in self._elements])
         self._mm = np.ix_(self.free[self.m], self.free[self.m])
-        self.set_speed(built.speed if "V" in mbs.variables else 1.0)
+        self.set_speed(mbs.variables.get("V", 1.0))
         # the massless rows' damping, constant (linear dampers): ∂f_d/∂q̇_d and ∂f_m/∂q̇_d
         D = self._jacobians(self.state_of(self._q[self.free], self._v[self.free]))[1]
         self._D_dd = D[np.ix_(self.d, self.d)]
@@ -77,9 +76,11 @@ class VehicleSystem:
 
     # --- the configuration ------------------------------------------------------------------------
     def set_speed(self, V: float) -> None:
-        if V != self._speed:
+        """The operating point (V, U_y) on the system, unless it holds it already (other code, the
+        equilibrium continuation or a time integration, sets it too)."""
+        variables = self.built.mbs.variables
+        if variables.get("V") != V or variables.get("U_y") != self.U_y:
             self.built.set_operating_point(V, self.U_y)
-            self._speed = V
 
     def state_of(self, q_free: np.ndarray, v_free: np.ndarray) -> np.ndarray:
         """x from the free coordinates and velocities (the massless nodes' velocities dropped)."""
