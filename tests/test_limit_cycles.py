@@ -203,3 +203,24 @@ def test_right_hand_side_holds_its_speed_when_other_code_moves_the_operating_poi
     built.set_operating_point(V + 10.0, system.U_y)        # e.g. an equilibrium continuation or a time integration
     np.testing.assert_array_equal(system.rhs(x, V), before)
     assert not np.allclose(system.rhs(x, V + 10.0), before)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("wind", ["none", "outer", "inner"])
+def test_on_the_headline_curve_the_orbits_confirm_the_local_onset_not_the_describing_estimate(wind):
+    """R 6000 m, cant 0.06 m, 10.7 m/s: the lowest speed of a stable periodic solution lies within 1 %
+    of the local linearization's first onset (its cycles are small, 0.05–0.4 mm, and start there),
+    and more than 5 % above the describing-function estimate at 3 mm."""
+    from stability.numerics.limit_cycles import operating_point_cycles
+
+    case = {**CURVE, "wind": wind}
+    r = resolve_case(case)
+    built = build(r.model.spec, r.track)
+    result = operating_point_cycles(built, r.U_y, (300.0, 600.0, 5.0), max_points=60)
+    local = critical_speed(built, r.U_y, v_min=300 / KMH, v_max=600 / KMH, step=5 / KMH)
+    r_describing = resolve_case({**case, "contact_linearization": "describing"})
+    describing = critical_speed(build(r_describing.model.spec, r_describing.track), r.U_y, v_min=150 / KMH,
+                                v_max=600 / KMH, step=20 / KMH)
+    assert result.speed is not None
+    assert result.speed == pytest.approx(local.critical_speed, rel=1e-2)
+    assert describing.critical_speed < 0.95 * result.speed

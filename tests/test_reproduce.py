@@ -149,3 +149,28 @@ def test_doe_command_states_the_censoring(monkeypatch, tmp_path, capsys):
     assert "1 of 25 runs is censored (no equilibrium above the limit: run 7)" in out
     header = (tmp_path / "doe_range_analysis.csv").read_text().splitlines()[0]
     assert header.endswith("level5_censored_runs")
+
+
+def test_limit_cycle_outputs_and_headline_from_study_rows(tmp_path):
+    """The full run's periodic-solution rows (stability.studies.cases.limit_cycle_case) become a
+    figure, a table and the report's first section, with each linear estimate's distance from the
+    nonlinear critical speed and the flag beyond 5 %."""
+    from types import SimpleNamespace
+
+    from stability.studies.report import _limit_cycle_section
+    from stability.studies.reproduce import Outputs, _limit_cycle_outputs
+
+    row = {"status": "found", "nonlinear_critical_speed_kmh": 343.88, "basis": "fold of the branch from flange start",
+           "hopf_kmh": None, "folds": "343.88:0.044", "service_speed_kmh": None, "warnings": None,
+           "branches": "flange start 347.4 km/h down@347.4:0.10:1,345.0:0.15:1,343.9:0.04:0,344.0:0.00:0"}
+    conditions = {"outer": SimpleNamespace(critical_speed_kmh=310.8, linearization=("describing", 3.0))}
+    compare = {"outer": SimpleNamespace(critical_speed_kmh=344.0, linearization=("local", 3.0))}
+    o = Outputs(tmp_path)
+    _limit_cycle_outputs(o, {"outer": row}, conditions, compare)
+    assert o.written() == {"figures/fig_limit_cycles.png", "tables/limit_cycles.csv"}
+    assert "343.88" in (tmp_path / "tables" / "limit_cycles.csv").read_text()
+    text = "\n".join(_limit_cycle_section({"outer": row}, conditions, compare, o.written()))
+    assert "310.8 (-9.6 %, disagrees)" in text
+    assert "344.0 (+0.0 %)" in text
+    quick = "\n".join(_limit_cycle_section(None, conditions, compare, set()))
+    assert "not computed in the quick run" in quick and "named by its method" in quick

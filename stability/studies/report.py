@@ -66,11 +66,11 @@ def _grid_cell(vcr: float, limit: float, kind) -> str:
 def write_report(path: Path, *, conditions, compare, amplitude, cone, grid, doe, layouts, plan, quick, timings,
                  machine, parameters, files: set[str], nonlinear=None, cycles=None) -> Path:
     L = _header(quick, machine, parameters)
+    L += _limit_cycle_section(cycles, conditions, compare, files)
     L += _linearization_section(conditions, compare)
     L += _conditions_section(conditions, compare, cone, files)
     L += _amplitude_section(amplitude, files)
     L += _nonlinear_section(nonlinear, conditions, compare, amplitude, files)
-    L += _limit_cycle_section(cycles, conditions, compare, files)
     L += _grid_section(grid, plan, files)
     L += _modes_section(conditions, files)
     L += _doe_section(doe, files)
@@ -184,10 +184,14 @@ def _nonlinear_section(nonlinear, conditions, compare, amplitude, files) -> list
 
 
 def _limit_cycle_section(cycles, conditions, compare, files) -> list[str]:
-    L = ["## 1d. Periodic solutions: the nonlinear critical speed (not in the paper)", ""]
+    L = ["## At what speed does it hunt: the periodic solutions (not in the paper)", ""]
     if cycles is None:
-        return L + ["Not computed in the quick run: run `railhunt reproduce` without `--quick`, or "
-                    "`railhunt limit-cycles` for one condition.", ""]
+        return L + ["The periodic solutions, which decide between the linear estimates below, are not computed in the "
+                    "quick run: run `railhunt reproduce` without `--quick`, or `railhunt limit-cycles` for one "
+                    "condition. Until then every critical speed in this report is a linear estimate, named by its "
+                    "method: *local* (the paper's method, the exact linearization at the equilibrium) or "
+                    "*describing* (the contact's describing function at the stated amplitude, railway practice's "
+                    "equivalent-conicity estimate).", ""]
     L += ["The periodic solutions of the nonlinear model, by shooting and continuation in speed from the smooth "
           "Hopf points of the local linearization and from the cycles that flange starts settle on "
           "(`railhunt limit-cycles`). The nonlinear critical speed is the lowest speed of a stable periodic "
@@ -204,7 +208,8 @@ def _limit_cycle_section(cycles, conditions, compare, files) -> list[str]:
                                                              f" ({d:+.1f} %{', disagrees' if abs(d) > 5 else ''})"))
         cells += [r.get("folds") or "—", r.get("basis") or r.get("error") or "—"]
         rows.append(cells)
-    lin = [f"{c.linearization[0]} (km/h, vs nonlinear)" for c in (conditions["none"], compare["none"])]
+    first = next(iter(conditions))
+    lin = [f"{c.linearization[0]} (km/h, vs nonlinear)" for c in (conditions[first], compare[first])]
     L += _table(["wind", "status", "nonlinear critical speed (km/h)", *lin, "folds (km/h:mm)", "basis"], rows)
     L += ["", _cite(files, "Figure", ["figures/fig_limit_cycles.png"]),
           _cite(files, "Table", ["tables/limit_cycles.csv"]), ""]
