@@ -21,7 +21,8 @@ the orbit before it):
 * ``fold``: t_V (the speed component of the tangent) changes sign;
 * ``period-doubling`` / ``neimark-sacker`` / ``branch-point``: the number of multipliers outside the
   unit circle changes (test |μ| − 1 of the multiplier that crossed) through −1 / as a complex pair /
-  through +1 without a fold;
+  through +1 without a fold; a crossing undone within two orbits is dropped with its partner (the
+  multipliers of an orbit at a kink of F jitter by O(h));
 * the system's own flags (``system.flags(trajectory)`` → {name: bool}, optional): ``<name> starts``
   and ``<name> ends`` where one changes (bracketed only);
 * ``hopf``: the amplitude fell below ``amplitude_min`` (the branch returned to an equilibrium), or
@@ -451,7 +452,12 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         if crossing is not None:
             kind, test = crossing
             near_fold = any(p.kind == "fold" and abs(p.index - index) <= 2 for p in branch.points)
-            if not (kind == "branch-point" and near_fold):    # the multiplier through +1 is the fold's own
+            last = branch.points[-1] if branch.points else None
+            if kind == "branch-point" and near_fold:          # the multiplier through +1 is the fold's own
+                pass
+            elif last is not None and last.kind == kind and last.index >= index - 2:
+                branch.points.remove(last)     # out and back within two orbits: the jitter of a non-smooth branch
+            else:
                 branch.points.append(_locate(problem, point, new, ds, kind, lambda p: test(p), index))
         for name in sorted(set(point.flags) | set(new.flags)):
             was, now = bool(point.flags.get(name)), bool(new.flags.get(name))
