@@ -141,11 +141,12 @@ def nonlinear() -> dict:
 
 
 def limit_cycle_branch(curve: bool, orbits: int = 20) -> dict:
-    """A branch of ``orbits`` periodic orbits from the first Hopf point of the local linearization
-    (straight track, or R 6000 m, cant 0.06 m, calm), 100 steps per period; with where the time goes
-    (the vehicle's right-hand sides and Jacobians, timed by wrapping them)."""
-    from stability.numerics.critical import critical_speed
-    from stability.numerics.limit_cycles import default_options, hopf_branch, hopf_points
+    """Branches of at most ``orbits`` periodic orbits, 100 steps per period, with where the time goes
+    (the vehicle's right-hand sides and Jacobians, timed by wrapping them). Straight track: the branch
+    from the Hopf point. The curve (R 6000 m, cant 0.06 m, calm) has no smooth Hopf point: the whole
+    pipeline of `railhunt limit-cycles` (scans, time-integration starts, every branch), per orbit."""
+    from stability.numerics.limit_cycles import default_options, hopf_branch, hopf_estimates, hopf_points
+    from stability.numerics import limit_cycles as lc
     from stability.numerics.vehicle_system import VehicleSystem
     from stability.studies.cases import resolve_case
     from vehicle.builder import build
@@ -155,27 +156,32 @@ def limit_cycle_branch(curve: bool, orbits: int = 20) -> dict:
         case.update(radius=6000.0, cant=0.06)
     r = resolve_case(case)
     built = build(r.model.spec, r.track)
-    local = critical_speed(built, r.U_y, v_min=300 / KMH, v_max=600 / KMH, step=10 / KMH)
-    system = VehicleSystem(built, r.U_y)
-    hopf = hopf_points(system, [c[0] for c in local.crossings])[0]
     spent = {"rhs": [0, 0.0], "jacobian": [0, 0.0]}
     for name in spent:
-        inner = getattr(system, name)
+        inner = getattr(VehicleSystem, name)
 
-        def timed(x, V, inner=inner, name=name):
+        def timed(self, x, V, inner=inner, name=name):
             t0 = time.perf_counter()
-            out = inner(x, V)
+            out = inner(self, x, V)
             spent[name][0] += 1
             spent[name][1] += time.perf_counter() - t0
             return out
-        setattr(system, name, timed)
+        setattr(VehicleSystem, name, timed)
     t0 = time.perf_counter()
-    branch = hopf_branch(system, hopf, default_options((300, 600), max_points=orbits))
+    if curve:
+        result = lc.operating_point_cycles(built, r.U_y, (300.0, 600.0, 5.0), max_points=orbits)
+        count, what = len(result.rows), (f"the curve's whole pipeline (R 6000 m, cant 0.06 m, calm: {len(result.branches)} "
+                                         f"branches of ≤ {orbits} orbits, {len(result.rows)} orbits, time-integration "
+                                         "starts included)")
+    else:
+        crossings, _ = hopf_estimates(built, r.U_y, 300.0, 600.0, 10.0)
+        hopf = hopf_points(VehicleSystem(built, r.U_y), crossings)[0]
+        branch = hopf_branch(VehicleSystem(built, r.U_y), hopf, default_options((300, 600), max_points=orbits))
+        count, what = len(branch.orbits), f"{len(branch.orbits)}-orbit branch from the Hopf point {hopf.speed * KMH:.1f} km/h"
     t = time.perf_counter() - t0
     where = ", ".join(f"{n} {c} calls {s:.1f} s ({1e6 * s / max(c, 1):.0f} µs each)" for n, (c, s) in spent.items())
     return {"name": f"limit cycles {'curve' if curve else 'straight'}",
-            "what": f"{len(branch.orbits)}-orbit branch from the Hopf point {hopf.speed * KMH:.1f} km/h, "
-                    f"{'R 6000 m, cant 0.06 m, calm' if curve else 'straight track'} ({where}; the rest: LU "
+            "what": f"{what}: {t / max(count, 1):.2f} s per orbit ({where}; the rest: time integration, LU "
                     "solves, eigenvalues, Python)", "median": t, "floor": None, "floor_what": ""}
 
 

@@ -30,9 +30,9 @@ from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, O
                                        continue_branch, hopf_start, periodic_orbit)
 from stability.numerics.vehicle_system import VehicleSystem
 
-__all__ = ["HopfPoint", "LimitCycles", "operating_point_cycles", "hopf_estimates", "hopf_points", "hopf_branch", "FLANGE_START_FACTOR", "cycle_branches", "limit_cycles", "orbit_row",
-           "finished",
-           "default_options", "HOPF_EPSILON", "STEPS_PER_PERIOD", "STATUSES"]
+__all__ = ["HopfPoint", "LimitCycles", "operating_point_cycles", "hopf_estimates", "hopf_points", "hopf_branch",
+           "cycle_from_state", "limit_cycles", "orbit_row", "finished", "default_options", "FLANGE_START_FACTOR",
+           "MODE_START", "CYCLE_THRESHOLD", "HOPF_EPSILON", "STEPS_PER_PERIOD", "STATUSES"]
 
 HOPF_EPSILON = 0.03        # start amplitude off a Hopf point, in units of the state's scale (≈ 0.02 mm)
 STEPS_PER_PERIOD = 100     # trapezoidal steps per period of an orbit
@@ -151,11 +151,6 @@ def hopf_branch(system: VehicleSystem, hopf: HopfPoint, options: ContinuationOpt
     continue_to(system.built, hopf.speed, system.U_y)
     return branch_from_hopf(system, hopf.equilibrium, hopf.speed, hopf.vector, hopf.omega, HOPF_EPSILON,
                             options=options, **callbacks)
-
-
-def cycle_branches(system: VehicleSystem, orbit: Orbit, options: ContinuationOptions, **callbacks) -> list[Branch]:
-    """The branch through a converged orbit, followed up and down in speed (two branches)."""
-    return [continue_branch(system, orbit, direction=d, options=options, **callbacks) for d in (+1.0, -1.0)]
 
 
 def cycle_from_state(system: VehicleSystem, q: np.ndarray, v: np.ndarray, frequency_hz: float, speed: float,

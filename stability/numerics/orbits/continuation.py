@@ -49,6 +49,7 @@ CORNER_STEP = 8         # at steps below this × ds_min both guards are off: the
 MAX_CORRECTOR = 10      # corrector iterations before a step is retried with ds/2
 CHORD_CONTRACTION = 0.2 # a chord iteration that reduces the residual less than this renews the matrix
 DIVERGED = 100          # a corrector whose residual grows to this × its smallest so far has diverged
+CORRECTOR_REACH = 10    # a corrector step longer than this × ds has left the step's neighbourhood
 REFINE_ITERATIONS = 4   # secant steps locating a special point
 GROW_ITERATIONS = 4     # a step whose corrector took at most this many iterations: the next ds × 1.5
 SHRINK_ITERATIONS = 6   # more than this: the next ds / 2
@@ -190,10 +191,6 @@ class Branch:
         return ax
 
 
-def _phase(system: System, x: np.ndarray, speed: float) -> Section:
-    return flow_section(system, x, speed)
-
-
 class _Problem:
     """The scaled extended system of one branch (module doc)."""
 
@@ -261,9 +258,11 @@ class _Point:
     flags: dict
 
 
-def _correct(problem: _Problem, z_pred, t, J, section: Section, options: ContinuationOptions):
+def _correct(problem: _Problem, z_pred, t, J, section: Section, options: ContinuationOptions,
+             reach: float = np.inf):
     """Newton from z_pred on (G, t·(z − z_pred)) = 0; returns (z, flow with sensitivities at z,
-    iterations). Chord iterations with J while the residual falls by CHORD_CONTRACTION, else J renewed."""
+    iterations). Chord iterations with J while the residual falls by CHORD_CONTRACTION, else J renewed;
+    a Newton step longer than ``reach`` (scaled) fails the correction (it left the step's neighbourhood)."""
     z = z_pred.copy()
     previous, smallest, renew = np.inf, np.inf, False
     for iteration in range(MAX_CORRECTOR + 1):
@@ -281,7 +280,11 @@ def _correct(problem: _Problem, z_pred, t, J, section: Section, options: Continu
             J = problem.jacobian(flow, section)
         renew = size > CHORD_CONTRACTION * previous      # this iteration contracted slowly: renew next
         previous = size
-        z = z - np.linalg.solve(np.vstack([J, t]), R)
+        delta = np.linalg.solve(np.vstack([J, t]), R)
+        if not np.linalg.norm(delta) <= reach:
+            raise ShootingError(f"a corrector step of {np.linalg.norm(delta):.3g} left the neighbourhood of the "
+                                f"prediction ({reach:.3g})")
+        z = z - delta
     raise ShootingError(f"the corrector did not converge in {MAX_CORRECTOR} iterations (residual {size:.3g})")
 
 
@@ -303,10 +306,10 @@ def _step(problem, point: _Point, ds: float, guard: bool = True):
     """One predictor–corrector step of length ds from point; returns (_Point, iterations). guard:
     refuse a long correction and a sharp turn (module doc)."""
     x, T, V = problem.unpack(point.z)
-    section = _phase(problem.system, x, V)
+    section = flow_section(problem.system, x, V)
     z_pred = point.z + ds * point.tangent
     z, flow, iterations = _correct(problem, z_pred, point.tangent, problem.with_section(point.J, section), section,
-                                   problem.options)
+                                   problem.options, CORRECTOR_REACH * max(abs(ds), problem.options.ds_min))
     if guard and np.linalg.norm(z - z_pred) > MAX_CORRECTION * abs(ds):
         raise ShootingError(f"the corrector moved {np.linalg.norm(z - z_pred) / abs(ds):.2f} × ds from the prediction")
     new = _make_point(problem, z, flow, iterations, section, point.tangent)
@@ -499,7 +502,7 @@ def continue_branch(system: System, orbit: Orbit, *, direction: float = 1.0,
     index) is called on each orbit as it is computed; progress(orbit, amplitude) likewise."""
     problem = _Problem(system, options, orbit.period, orbit.speed)
     z = problem.pack(orbit.x0, orbit.period, orbit.speed)
-    section = _phase(system, orbit.x0, orbit.speed)
+    section = flow_section(system, orbit.x0, orbit.speed)
     flow = problem.run(z, sensitivities=True)
     guess = np.zeros(problem.n + 2)
     guess[-1] = np.sign(direction) or 1.0
@@ -521,7 +524,7 @@ def branch_from_hopf(system: System, x_eq, speed: float, vector, omega: float, e
     z_pred = problem.pack(x0, T0, speed)
     t0 = problem.pack(x0 - np.asarray(x_eq, dtype=float), 0.0, 0.0)
     t0 /= np.linalg.norm(t0)
-    section = _phase(system, x0, speed)
+    section = flow_section(system, x0, speed)
     flow = problem.run(z_pred, sensitivities=True)
     J = problem.jacobian(flow, section)
     z, flow, iterations = _correct(problem, z_pred, t0, J, section, options)
