@@ -29,10 +29,13 @@ def run(args) -> CommandResult:
             "equilibrium": equilibrium_data(model, case.point, p.equilibrium),
             "parameters": model.parameters}
     files = write_json(args, "critical_speed.json", data)
+    lin = data["linearization"]
+    method = (f"linear, describing function at {lin['amplitude_mm']:g} mm: railway practice's equivalent-conicity "
+              "estimate" if lin["mode"] == "describing" else "linear, local linearization: the paper's method")
     if result.status == "critical":
-        head = (f"critical speed {result.critical_speed * KMH:.2f} km/h, hunting frequency {p.frequency_hz:.3f} Hz "
-                f"({model.name}, R = {track.radius:g} m, cant {track.cant:g} m, wind {data['equilibrium']['wind']} "
-                f"{wind.speed:g} m/s)")
+        head = (f"critical speed {result.critical_speed * KMH:.2f} km/h ({method}), hunting frequency "
+                f"{p.frequency_hz:.3f} Hz ({model.name}, R = {track.radius:g} m, cant {track.cant:g} m, wind "
+                f"{data['equilibrium']['wind']} {wind.speed:g} m/s)")
     elif result.status == "stable":
         head = f"stable up to {result.scan[-1].speed * KMH:.1f} km/h (least damping ratio there {p.damping_ratio:.4f})"
     elif result.status == "equilibrium_limit":
@@ -44,12 +47,12 @@ def run(args) -> CommandResult:
                 "(censored)")
     else:
         head = f"already unstable at v_min = {args.v_min:.1f} km/h: lower --v-min"
-    lines = [head]
+    lines = [head, "  the nonlinear critical speed, which decides between the linear estimates, comes from the periodic "
+                   "solutions: railhunt limit-cycles"]
     lines += [f"  max Re λ changes sign at {v * KMH:.2f} km/h (becomes {kind}{'' if refined else ', ± step/2'})"
               for v, kind, refined in result.crossings]
     if result.limit is not None:
         lines.append(f"  no equilibrium above {result.limit[0] * KMH:.1f} km/h: {result.limit[1]}")
-    lin = data["linearization"]
     lines.append(f"  contact linearization: {lin['mode']}" + (f" at {lin['amplitude_mm']:g} mm" if lin["mode"] == "describing" else "")
                  + "; wheelsets (y mm / local conicity / describing conicity at "
                  + f"{lin['amplitude_mm']:g} mm): "
