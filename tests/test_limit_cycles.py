@@ -215,9 +215,8 @@ def test_on_the_headline_curve_the_orbits_confirm_the_local_onset_not_the_descri
 
     case = {**CURVE, "wind": wind}
     r = resolve_case(case)
-    built = build(r.model.spec, r.track)
-    result = operating_point_cycles(built, r.U_y, (300.0, 600.0, 5.0), max_points=60)
-    local = critical_speed(built, r.U_y, v_min=300 / KMH, v_max=600 / KMH, step=5 / KMH)
+    local = critical_speed(build(r.model.spec, r.track), r.U_y, v_min=300 / KMH, v_max=600 / KMH, step=5 / KMH)
+    result = operating_point_cycles(build(r.model.spec, r.track), r.U_y, (300.0, 600.0, 5.0), max_points=60)
     r_describing = resolve_case({**case, "contact_linearization": "describing"})
     describing = critical_speed(build(r_describing.model.spec, r_describing.track), r.U_y, v_min=150 / KMH,
                                 v_max=600 / KMH, step=20 / KMH)

@@ -24,7 +24,7 @@ import scipy.optimize
 
 from vehicle.builder import BuiltVehicle
 
-from stability.numerics.equilibrium import KMH, EquilibriumError, continue_to
+from stability.numerics.equilibrium import KMH, EquilibriumError, continue_to, initial_state
 from stability.numerics.linear import MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ
 from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, Orbit, ShootingError, branch_from_hopf,
                                        continue_branch, hopf_start, periodic_orbit)
@@ -125,11 +125,13 @@ def hopf_estimates(built: BuiltVehicle, U_y: float, v_min: float, v_max: float, 
                    ) -> tuple[list[float], list[float]]:
     """(every sign change, those that make a mode unstable) of the local linearization's largest
     real part (m/s), from scans at ``step`` and step/2 (km/h) together, one per 1 km/h: a window
-    narrower than the step shows in one of them. ``built`` must use the local contact linearization."""
+    narrower than the step shows in one of them; each scan starts from the reference layout. ``built``
+    must use the local contact linearization."""
     from stability.numerics.critical import critical_speed
 
     found = {}
     for s in (step, step / 2):
+        initial_state(built)     # from the reference layout: not from whatever the system last held
         result = critical_speed(built, U_y, v_min=v_min / KMH, v_max=v_max / KMH, step=s / KMH)
         for v, kind, *_ in result.crossings:
             if all(abs(v - u) * KMH > 1.0 for u in found):
