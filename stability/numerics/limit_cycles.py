@@ -1,17 +1,19 @@
 """Limit cycles of a vehicle computed directly: the branches of periodic solutions in speed and the
 nonlinear critical speed they give (the ground truth that the linear estimates are judged by).
 
-* **Hopf points**: the sign changes of the real part of an oscillatory mode (0.05–40 Hz) of the
-  exact (local) linearization, refined by Brent's method on the Jacobian of the same first-order
-  system that the orbits integrate (stability.numerics.vehicle_system).
-* **Branches**: from each Hopf point (the critical eigenvector at HOPF_EPSILON of the state's scale)
-  and from each cycle that a constant-speed time integration settles on (Exudyn's own solver, a
-  flange start), followed by pseudo-arclength continuation in speed (stability.numerics.orbits) both
-  ways from a cycle, away from the equilibrium from a Hopf point.
+* **Hopf points**: the sign changes of the largest real part of the exact (local) linearization
+  (scans at a step and its half), refined by Brent's method on the Jacobian of the same first-order
+  system that the orbits integrate (stability.numerics.vehicle_system). A sign change where the
+  spectrum jumps (the equilibrium crosses a kink of the contact geometry) is no smooth Hopf point and
+  starts no branch.
+* **Branches**: from each smooth Hopf point (the critical eigenvector at HOPF_EPSILON of the state's
+  scale), away from the equilibrium; and from each cycle that a constant-speed time integration
+  (Exudyn's own solver) settles on, from a flange start or from the unstable mode, both ways —
+  followed by pseudo-arclength continuation in speed (stability.numerics.orbits).
 * **The nonlinear critical speed** is the lowest speed of a stable periodic solution on any branch
-  (at a fold that bounds a stable part, or at a supercritical Hopf point, or the lowest stable orbit
-  computed when the branch ended before turning); ``status`` says which, and ``service_speed`` the
-  lowest speed of a stable cycle in flange contact.
+  (at a fold that bounds a stable part, a supercritical Hopf point, or the lowest stable orbit
+  computed); ``status`` is 'found' only when every branch was followed to its end, and
+  ``service_speed`` is the lowest speed of a stable cycle in flange contact.
 """
 from __future__ import annotations
 
