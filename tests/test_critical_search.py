@@ -112,13 +112,20 @@ DEFAULT = {"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06}
 
 
 def test_vehicle_equilibrium_limit_is_reported():
-    """The default vehicle, local linearization, no wind: no crossing before its equilibrium ends
-    (wheelsets 2 and 4 at the flange) — 'equilibrium_limit', with the reason, not 'stable'."""
+    """The default vehicle, local linearization, no wind, scan 400–600 km/h in 50 km/h steps: its
+    equilibrium ends (wheelsets 2 and 4 at the flange) and the reason is reported; the unstable window
+    465.5–479.8 km/h, narrower than the step and opened where the trailing wheelsets' equilibrium
+    crosses a kink of the contact table (the local spectrum jumps there), is found as a 5 km/h scan
+    finds it (the periodic solutions start there: tests/test_limit_cycles.py)."""
     r = run_case({**DEFAULT, "wind": "none", "contact_linearization": "local",
                   "v_min_kmh": 400, "v_max_kmh": 600, "step_kmh": 50}).result
-    assert r.status == "equilibrium_limit"
+    fine = run_case({**DEFAULT, "wind": "none", "contact_linearization": "local",
+                     "v_min_kmh": 400, "v_max_kmh": 600, "step_kmh": 5}).result
     assert 450 < r.limit[0] * KMH < 600
     assert "flange contact" in r.limit[1] and "Newton" in r.limit[1]
+    assert r.status == fine.status == "critical"
+    assert r.critical_speed * KMH == pytest.approx(fine.critical_speed * KMH, abs=0.02)
+    assert [kind for _, kind, _ in r.crossings[:2]] == ["unstable", "stable"]
 
 
 def test_vehicle_coarse_scan_finds_the_onset_below_the_limit():

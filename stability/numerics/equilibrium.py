@@ -23,7 +23,8 @@ from vehicle.track import body_acceleration, rotation_z
 from wheelrail.element import Column
 
 __all__ = ["KMH", "CONTINUATION_STEP", "NEWTON_TOLERANCE", "PREDICT_REACH", "EquilibriumError", "ContactRangeError", "Equilibrium",
-           "static_settings", "solve_equilibrium", "continue_to", "start_from", "report", "equilibrium", "in_flange"]
+           "static_settings", "solve_equilibrium", "continue_to", "start_from", "report", "equilibrium", "in_flange",
+           "initial_state"]
 
 KMH = 3.6
 CONTINUATION_STEP = (20.0 / KMH, 5.0)  # largest step of the speed (m/s) and lateral air velocity (m/s)

@@ -144,9 +144,10 @@ def hopf_estimates(built: BuiltVehicle, U_y: float, v_min: float, v_max: float, 
 def default_options(speed_range_kmh: tuple[float, float], max_points: int = 40, steps: int = STEPS_PER_PERIOD
                     ) -> ContinuationOptions:
     """Continuation options for a vehicle: the speed in units of 1 m/s (3.6 km/h) against the state's
-    scale (1 mm), arclength steps 0.05 … 3 of those, shooting residual 1e-7 of the scale (1e-10 m)."""
+    scale (1 mm), arclength steps 2e-4 … 3 of those (the small ones pass the corners of non-smooth
+    branches), shooting residual 1e-7 of the scale (1e-10 m)."""
     lo, hi = speed_range_kmh
-    return ContinuationOptions(ds=0.3, ds_min=2e-3, ds_max=3.0, speed_range=(lo / KMH, hi / KMH), speed_scale=1.0,
+    return ContinuationOptions(ds=0.3, ds_min=2e-4, ds_max=3.0, speed_range=(lo / KMH, hi / KMH), speed_scale=1.0,
                                max_points=max_points, steps=steps, tolerance=1e-7, amplitude_min=0.005e-3)
 
 
