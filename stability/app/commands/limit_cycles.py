@@ -17,15 +17,15 @@ HELP = ("periodic solutions (limit cycles) by shooting and continuation in speed
         "the nonlinear critical speed")
 DISAGREEMENT_PCT = 5.0     # an estimate further than this from the nonlinear critical speed is flagged
 STATE_FILE = "limit_cycles_state.json"
-SCAN_STEP_KMH = 5.0        # default step of the local scan for Hopf points (windows narrower than 20 km/h exist)
 
 
 def add_arguments(parser) -> None:
     from stability.numerics.limit_cycles import STEPS_PER_PERIOD
 
+    from stability.studies.cases import LIMIT_CYCLE_SCAN_KMH
+
     add_model_arguments(parser)
-    add_scan_arguments(parser)
-    parser.set_defaults(v_min=300.0, step=SCAN_STEP_KMH)
+    add_scan_arguments(parser, LIMIT_CYCLE_SCAN_KMH)
     parser.add_argument("--max-points", type=integer(2, 500), default=60, metavar="N",
                         help="orbits per branch at most, 2 … 500 (default 60)")
     parser.add_argument("--steps-per-period", type=integer(20, 2000), default=STEPS_PER_PERIOD, metavar="N",

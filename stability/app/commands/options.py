@@ -136,9 +136,10 @@ def point_from(args, model: Model, speed_kmh: float, option: str) -> OperatingPo
     return operating_point(_operating_case(args), model, speed_kmh, {**CLI_NAMES, "v_min_kmh": option})
 
 
-def add_scan_arguments(parser: argparse.ArgumentParser) -> None:
+def add_scan_arguments(parser: argparse.ArgumentParser, defaults: tuple[float, float, float] = DEFAULT_SCAN_KMH) -> None:
+    """--v-min, --v-max, --step (km/h) with their ``defaults``."""
     lo, hi = SPEED_RANGE_KMH
-    v_min, v_max, step = DEFAULT_SCAN_KMH
+    v_min, v_max, step = defaults
     parser.add_argument("--v-min", type=SPEED_KMH, default=v_min, metavar="KMH",
                         help=f"lowest speed of the scan, km/h, {lo:g} … {hi:g} (default {v_min:g})")
     parser.add_argument("--v-max", type=SPEED_KMH, default=v_max, metavar="KMH",
