@@ -223,3 +223,11 @@ def test_on_the_headline_curve_the_orbits_confirm_the_local_onset_not_the_descri
     assert result.speed is not None
     assert result.speed == pytest.approx(local.critical_speed, rel=1e-2)
     assert describing.critical_speed < 0.95 * result.speed
+
+
+def test_a_cycle_that_shooting_did_not_converge_on_is_never_reported_as_no_cycle():
+    from stability.numerics.limit_cycles import _critical
+
+    speed, basis, status = _critical([], [], ["flange start 530.4 km/h"])
+    assert speed is None and status == "cycles_unresolved" and "530.4" in basis
+    assert _critical([], [])[2] == "no_stable_cycle"

@@ -40,10 +40,11 @@ HOPF_EPSILON = 0.03        # start amplitude off a Hopf point, in units of the s
 STEPS_PER_PERIOD = 100     # trapezoidal steps per period of an orbit
 HOPF_XTOL = 1e-4           # m/s: Brent's tolerance on a Hopf speed
 JUMP = 0.05                # a real part changing by more than this × the frequency (rad/s) across the bracket jumped
-STATUSES = ("found", "no_stable_cycle", "branch_unfinished")
+STATUSES = ("found", "no_stable_cycle", "branch_unfinished", "cycles_unresolved")
 FLANGE_START_FACTOR = 1.01  # default time-integration starts: this × each local onset
 MODE_START = 0.1            # a start on the unstable mode: its largest component this × the state's scale (0.1 mm)
 CYCLE_THRESHOLD = 1e-5      # m: a start whose motion falls below this has decayed (the small cycles are 0.05 mm)
+CYCLE_NEWTON = 40           # Newton iterations on a time-integration cycle (slow at the contact's kinks)
 
 
 @dataclass
@@ -163,7 +164,7 @@ def cycle_from_state(system: VehicleSystem, q: np.ndarray, v: np.ndarray, freque
     """The periodic orbit near a state of a settled time integration (ODE2 coordinates q, velocities
     v, all of them) with its hunting frequency; ShootingError/FlowError when there is none."""
     x = system.state_of(np.asarray(q)[system.free], np.asarray(v)[system.free])
-    return periodic_orbit(system, x, 1.0 / frequency_hz, speed, steps=steps, tolerance=1e-7)
+    return periodic_orbit(system, x, 1.0 / frequency_hz, speed, steps=steps, tolerance=1e-7, max_newton=CYCLE_NEWTON)
 
 
 def orbit_row(system: VehicleSystem, orbit: Orbit, amplitude: float, branch: str, index: int) -> dict:
@@ -231,10 +232,13 @@ def finished(branch: Branch) -> bool:
     return reason.startswith(("amplitude below", "speed ")) or "left the contact table" in reason
 
 
-def _critical(branches: list[Branch], origins: list[str]) -> tuple[float | None, str, str]:
+def _critical(branches: list[Branch], origins: list[str], unresolved: list[str] = ()) -> tuple[float | None, str, str]:
     """(nonlinear critical speed, basis, status) from the branches (module doc): 'found' only when
-    every branch was followed to its end (``finished``), else 'branch_unfinished' (the speed is then
-    an upper bound: an unfinished branch may hold a stable orbit lower down)."""
+    every branch was followed to its end (``finished``) and every time-integration cycle became an
+    orbit; else 'branch_unfinished' (the speed is then an upper bound: an unfinished branch, or a
+    cycle that shooting did not converge on — ``unresolved``, where — may hold a stable orbit lower
+    down); 'cycles_unresolved' when no stable orbit was computed but the time integration settled on
+    cycles."""
     best, basis = None, ""
     for b, origin in zip(branches, origins):
         v = b.lowest_stable_speed()
@@ -249,8 +253,11 @@ def _critical(branches: list[Branch], origins: list[str]) -> tuple[float | None,
         else:
             basis = f"lowest stable orbit computed on the branch from {origin}"
     open_ends = [f"{o} ({b.end_reason} at {b.speeds[-1] * KMH:.1f} km/h)" for b, o in zip(branches, origins)
-                 if not finished(b)]
+                 if not finished(b)] + [f"the cycle of the {u}, on which shooting did not converge" for u in unresolved]
     if best is None:
+        if unresolved:
+            return None, ("no stable periodic solution computed, but the time integration settled on cycles that "
+                          "shooting did not converge on: " + "; ".join(unresolved)), "cycles_unresolved"
         return None, "no stable periodic solution on the branches computed", \
             "no_stable_cycle" if not open_ends else "branch_unfinished"
     if open_ends:
@@ -288,7 +295,7 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
     options = default_options(speed_range_kmh, max_points, steps)
     skipped = []
     hopf = hopf_points(system, list(crossings), skipped=skipped)
-    rows, branches, origins, warnings = [], [], [], []
+    rows, branches, origins, warnings, unresolved = [], [], [], [], []
     warnings += [f"the sign change of the local linearization at {v * KMH:.1f} km/h is no smooth Hopf point ({why}); "
                  "no branch starts from it: cycles near it come from the time-integration starts" for v, why in skipped]
     done = dict(done or {})
@@ -326,6 +333,7 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
             orbit = cycle_from_state(system, q, v, f, speed, steps)
         except (ShootingError, FlowError) as exc:
             warnings.append(f"the cycle of the time integration from the {where} is no periodic orbit: {exc}")
+            unresolved.append(where)
             continue
         amplitude = system.amplitude(orbit.trajectory)
         host = _on_branch(branches, origins, orbit.speed, amplitude)
@@ -336,7 +344,7 @@ def limit_cycles(built: BuiltVehicle, U_y: float, crossings: list[float], *, spe
         for d, name in ((+1.0, "up"), (-1.0, "down")):
             follow(f"{where} {name}",
                    lambda cb, d=d, orbit=orbit: continue_branch(system, orbit, direction=d, options=options, on_orbit=cb))
-    v, basis, status = _critical(branches, origins)
+    v, basis, status = _critical(branches, origins, unresolved)
     service = [r["speed_kmh"] / KMH for r in rows if r["stable"] and r["flange_contact"]]
     return LimitCycles(branches, origins, hopf, rows, v, basis, min(service) if service else None, status,
                        time.perf_counter() - start, warnings)
