@@ -114,9 +114,9 @@ DEFAULT = {"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06}
 def test_vehicle_equilibrium_limit_is_reported():
     """The default vehicle, local linearization, no wind, scan 400–600 km/h in 50 km/h steps: its
     equilibrium ends (wheelsets 2 and 4 at the flange) and the reason is reported; the unstable window
-    465.5–479.8 km/h, narrower than the step and opened where the trailing wheelsets' equilibrium
-    crosses a kink of the contact table (the local spectrum jumps there), is found as a 5 km/h scan
-    finds it (the periodic solutions start there: tests/test_limit_cycles.py)."""
+    465.5–479.8 km/h, narrower than the step and opened where the trailing wheelsets' local conicity
+    jumps (the equilibrium crosses a kink of the contact table), is found as a 5 km/h scan finds it
+    (the periodic solutions start there: tests/test_limit_cycles.py)."""
     r = run_case({**DEFAULT, "wind": "none", "contact_linearization": "local",
                   "v_min_kmh": 400, "v_max_kmh": 600, "step_kmh": 50}).result
     fine = run_case({**DEFAULT, "wind": "none", "contact_linearization": "local",
@@ -150,3 +150,17 @@ def test_a_scan_cut_by_the_describing_function_is_an_amplitude_limit(monkeypatch
     r = critical.critical_speed(None, v_min=100 / KMH, v_max=600 / KMH, step=50 / KMH)
     assert r.status == "amplitude_limit"
     assert r.limit[0] * KMH == pytest.approx(350.0) and "describing function cannot be formed" in r.limit[1]
+
+
+def test_local_window_on_a_steep_part_of_the_table_does_not_depend_on_the_step():
+    """Inner wind, the quasi-elastic table's virtual penetration doubled: the trailing wheelsets'
+    local conicity sweeps from 0.25 to 1.3 between 524 and 528 km/h, away from any break of the
+    table, and opens the window 525.1–532 km/h; a 20 km/h scan finds it as a 5 km/h one does (it
+    reported 'stable' before the conicity search)."""
+    case = {**DEFAULT, "wind": "inner", "contact_linearization": "local", "contact_approach": 5.38e-5,
+            "v_min_kmh": 150, "v_max_kmh": 600}
+    coarse = run_case({**case, "step_kmh": 20}).result
+    fine = run_case({**case, "step_kmh": 5}).result
+    assert coarse.status == fine.status == "critical"
+    assert coarse.critical_speed * KMH == pytest.approx(fine.critical_speed * KMH, abs=0.05)
+    assert 520 < fine.critical_speed * KMH < 530

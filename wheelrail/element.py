@@ -230,11 +230,15 @@ class WheelRailElement:
         finally:
             self.geometry = self._scalar
 
+    def conicity(self, y0: float) -> float:
+        """Local conicity ½·dΔr/dy of the equilibrium's table at y0 (m)."""
+        slope = self.nonlinear(y0, 1)
+        return 0.5 * float(slope[Column.r_left] - slope[Column.r_right])
+
     def conicities(self, y0: float, amplitude: float) -> tuple[float, float | None]:
         """(local, describing) conicity at y0 (m): ½·dΔr/dy of the equilibrium's table and ½·N_Δr(y0, A)
         of the rigid geometry (None when y0 ± A leaves it)."""
-        slope = self.nonlinear(y0, 1)
-        local = 0.5 * float(slope[Column.r_left] - slope[Column.r_right])
+        local = self.conicity(y0)
         try:
             gain = self.describing_gains(y0, amplitude)
         except AmplitudeRangeError:

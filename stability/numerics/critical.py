@@ -67,6 +67,8 @@ STATUSES = ("critical", "stable", "equilibrium_limit", "amplitude_limit", "unsta
 WINDOW_DEPTH = 1.0        # 1/s: a local maximum of max Re λ above −WINDOW_DEPTH is searched for a hidden window
 WINDOW_PROMINENCE = 1e-3  # 1/s: ... if it stands out of its neighbours by more than this
 WINDOW_XTOL = 0.25 / KMH  # m/s: resolution of that search
+CONICITY_CHANGE = 0.05    # local mode: an interval across which a wheelset's local conicity changes by more is bisected
+CONICITY_MAX = 60         # ... at most this many evaluations per search
 REFINE_WIDTH = 2.5 / KMH  # m/s: intervals below the first onset are bisected down to this where needed
 REFINE_MAX = 40           # largest number of such bisections per search
 LIMIT_RESOLUTION = 2.5 / KMH  # m/s: the equilibrium limit is bisected to this
@@ -139,8 +141,9 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
     Besides the scan speeds it examines the interval up to an equilibrium limit (the limit bisected
     to LIMIT_RESOLUTION, the interval filled at the step or LIMIT_FILL, whichever is finer), and searches every local maximum of max Re λ closer to zero than WINDOW_DEPTH for an
     unstable window narrower than the step (bounded Brent maximisation to WINDOW_XTOL); in local
-    mode it also examines both sides of every speed where a wheelset's equilibrium crosses a break of
-    its contact table (_search_breaks: the local spectrum jumps there); below the
+    mode it also bisects every interval across which a wheelset's local conicity changes by more than
+    CONICITY_CHANGE (_search_conicity: the local spectrum jumps at a kink of the contact table and
+    sweeps through windows on its steep parts); below the
     first onset it bisects every interval where max Re λ could reach zero at the rate it changes
     nearby (a Lipschitz bound, down to REFINE_WIDTH)."""
     if not 0 < v_min < v_max:
@@ -186,7 +189,7 @@ def critical_speed(built: BuiltVehicle, U_y: float = 0.0, *, v_min: float = DEFA
         if b.max_real > -WINDOW_DEPTH and b.max_real > max(a.max_real, c.max_real) + WINDOW_PROMINENCE and b.max_real < 0:
             _search_window(lambda v: at(v).max_real, a.speed, c.speed)
     if built is not None and built.spec.contact.linearization == "local":
-        _search_breaks(built, at, points, visited, U_y)
+        _search_conicity(built, at, points, visited, U_y)
     _refine_below_onset(at, points)
     scan = sorted(points.values(), key=lambda p: p.speed)
 
@@ -269,33 +272,33 @@ def _refine_below_onset(at, points: dict) -> None:
             return   # an equilibrium gap inside the scan: the points around it stand
 
 
-def _search_breaks(built: BuiltVehicle, at, points: dict, visited: dict, U_y: float) -> None:
-    """In local mode: where a wheelset's equilibrium shift crosses a break of its contact table (a kink
-    of the contact geometry) between two examined speeds, bisect the speed of the crossing to
-    WINDOW_XTOL. The local spectrum jumps there, so a window opened by the kink — narrower than the
-    step, with no smooth maximum of max Re λ to betray it — is examined on both sides."""
-    elements = [(e, built.mbs.GetNodeODE2Index(built.nodes[n]), e.table.breaks[1:-1]) for n, e in built.wheel_rail.items()]
+def _search_conicity(built: BuiltVehicle, at, points: dict, visited: dict, U_y: float) -> None:
+    """In local mode: bisect every interval between examined speeds across which a wheelset's local
+    conicity at the equilibrium changes by more than CONICITY_CHANGE, down to WINDOW_XTOL (at most
+    CONICITY_MAX evaluations). The local spectrum follows the conicity: where the equilibrium crosses
+    a kink of the contact table it jumps, and on a steep part of the table it sweeps through a window
+    within a few km/h; neither shows as a smooth maximum of max Re λ between scan speeds."""
+    elements = [(e, built.mbs.GetNodeODE2Index(built.nodes[n])) for n, e in built.wheel_rail.items()]
 
-    def shifts(v: float) -> list[float]:
+    def conicities(v: float) -> np.ndarray:
         q = visited[(v, U_y)]
-        return [e.lateral_shift(q[i:i + 6]) for e, i, _ in elements]
+        return np.array([e.conicity(e.lateral_shift(q[i:i + 6])) for e, i in elements])
 
-    speeds = sorted(v for v in points if (v, U_y) in visited)
-    for a, b in zip(speeds, speeds[1:]):
-        ya, yb = shifts(a), shifts(b)
-        for j, (_, _, breaks) in enumerate(elements):
-            for y_k in breaks:
-                if (ya[j] - y_k) * (yb[j] - y_k) >= 0:
-                    continue
-                lo, hi, g_lo = a, b, ya[j] - y_k
-                try:
-                    while hi - lo > WINDOW_XTOL:
-                        mid = 0.5 * (lo + hi)
-                        at(mid)
-                        g = shifts(mid)[j] - y_k
-                        lo, hi, g_lo = (mid, hi, g) if g * g_lo > 0 else (lo, mid, g_lo)
-                except (EquilibriumError, AmplitudeRangeError, KeyError):
-                    continue   # an equilibrium gap inside the interval: the points around it stand
+    cache: dict[float, np.ndarray] = {}
+    for _ in range(CONICITY_MAX):
+        speeds = sorted(v for v in points if (v, U_y) in visited)
+        for v in speeds:
+            if v not in cache:
+                cache[v] = conicities(v)
+        wide = [(a, b) for a, b in zip(speeds, speeds[1:])
+                if b - a > WINDOW_XTOL and np.max(np.abs(cache[b] - cache[a])) > CONICITY_CHANGE]
+        if not wide:
+            return
+        a, b = wide[0]
+        try:
+            at(0.5 * (a + b))
+        except (EquilibriumError, AmplitudeRangeError):
+            return   # an equilibrium gap inside the scan: the points around it stand
 
 
 def _search_window(f, lo: float, hi: float) -> None:
