@@ -451,7 +451,7 @@ def refine_fold(branch: Branch, p: Parameters = DEFAULT, *, ds: float = FOLD_DS,
         fine.orbits += part.orbits[1:] if fine.orbits else part.orbits
         fine.amplitudes += part.amplitudes[1:] if fine.amplitudes else part.amplitudes
         fine.points += [dataclasses.replace(q, index=q.index + offset) for q in part.points if q.kind != "end"]
-        fine.end_reason = part.end_reason
+        fine.end_reason, fine.end_kind = part.end_reason, part.end_kind
         if fine.special("fold") or len(part.orbits) < points:       # passed it, or the branch ended
             break
         start = part.orbits[-1]

@@ -227,9 +227,10 @@ class LimitCycles:
 
 def finished(branch: Branch) -> bool:
     """Whether a branch was followed to a natural end: back to an equilibrium (a Hopf point), out of
-    the speed range, or out of the contact table (the cycle reached flange climb)."""
-    reason = branch.end_reason
-    return reason.startswith(("amplitude below", "speed ")) or "left the contact table" in reason
+    the speed range, or out of the contact table (the system's refusal that VehicleSystem raises
+    when the cycle reaches flange climb)."""
+    return branch.end_kind in ("hopf", "speed_range") or (branch.end_kind == "refused"
+                                                           and "left the contact table" in branch.end_reason)
 
 
 def _critical(branches: list[Branch], origins: list[str], unresolved: list[str] = ()) -> tuple[float | None, str, str]:

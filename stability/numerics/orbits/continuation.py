@@ -41,8 +41,10 @@ from stability.numerics.orbits.shooting import (TOLERANCE, Orbit, Section, Shoot
                                                 orbit_from_flow)
 from stability.numerics.orbits.system import System
 
-__all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "branch_from_hopf", "MAX_TURN"]
+__all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "branch_from_hopf", "MAX_TURN",
+           "END_KINDS"]
 
+END_KINDS = ("hopf", "speed_range", "refused", "max_points", "step")   # how a branch ends (Branch.end_kind)
 MAX_TURN = 0.8          # smallest t·t_prev accepted between consecutive tangents (cos ≈ 37°)
 MAX_CORRECTION = 0.5    # largest |z − z_p| accepted, × ds: a corrector that went further may have jumped branches
 CORNER_STEP = 8         # at steps below this × ds_min both guards are off: the branch has a corner there
@@ -55,6 +57,7 @@ GROW_ITERATIONS = 4     # a step whose corrector took at most this many iteratio
 SHRINK_ITERATIONS = 6   # more than this: the next ds / 2
 UNIT_CIRCLE = 1e-6      # |μ| − 1 beyond which a multiplier counts as outside the unit circle
 NEAR_ONE = 0.02         # a multiplier crossing within this of +1 belongs to a fold when there is one
+HOPF_NOTE = "the branch returned to the equilibrium"
 FOLD_NOISE = 1e-5       # two opposite folds closer than this × V are the noise of a flat branch: dropped
 
 
@@ -114,12 +117,13 @@ class SpecialPoint:
 @dataclass
 class Branch:
     """Orbits along a branch in the order computed, their amplitudes (system.amplitude), the special
-    points, and why the branch ended."""
+    points, and why the branch ended: ``end_kind`` one of END_KINDS, ``end_reason`` in words."""
 
     orbits: list[Orbit] = field(default_factory=list)
     amplitudes: list[float] = field(default_factory=list)
     points: list[SpecialPoint] = field(default_factory=list)
     end_reason: str = ""
+    end_kind: str = ""       # END_KINDS
 
     @property
     def speeds(self) -> np.ndarray:
@@ -155,7 +159,8 @@ class Branch:
                 row["x0"] = o.x0.tolist()
                 row["multipliers"] = [[m.real, m.imag] for m in o.multipliers[:4]]
             orbits.append(row)
-        return {"orbits": orbits, "points": [p.to_dict() for p in self.points], "end_reason": self.end_reason}
+        return {"orbits": orbits, "points": [p.to_dict() for p in self.points], "end_reason": self.end_reason,
+                "end_kind": self.end_kind}
 
     @classmethod
     def from_dict(cls, data: dict) -> "Branch":
@@ -165,7 +170,7 @@ class Branch:
                         o["residual"], np.empty((0, 0))) for o in data["orbits"]]
         points = [SpecialPoint(p["kind"], p["speed"], p["amplitude"], p["frequency_hz"], tuple(p["bracket"]),
                                p["converged"], p["index"], p["note"]) for p in data["points"]]
-        return cls(orbits, [o["amplitude"] for o in data["orbits"]], points, data["end_reason"])
+        return cls(orbits, [o["amplitude"] for o in data["orbits"]], points, data["end_reason"], data["end_kind"])
 
     def plot(self, ax=None, *, speed_factor: float = 1.0, amplitude_factor: float = 1.0, label: str = "",
              color=None):
@@ -223,17 +228,17 @@ class _Problem:
         return np.append(r, c)
 
     def jacobian(self, flow, section: Section):
+        """The scaled Jacobian of (G, phase) in z from a run with sensitivities."""
         n = self.n
         J = np.zeros((n + 1, n + 2))
         J[:n, :n] = flow.monodromy - np.eye(n)
         J[:n, n] = flow.d_period
         J[:n, n + 1] = flow.d_speed
-        J[n, :n] = section.normal
-        row = np.append(self.system.scale, np.abs(section.normal) @ self.system.scale)
-        return J * self.sigma[None, :] / row[:, None]
+        J[:n] *= self.sigma[None, :] / self.system.scale[:, None]
+        return self.with_section(J, section)
 
     def with_section(self, J, section: Section):
-        """J with its phase row for ``section``."""
+        """J with its phase row for ``section`` (scaled as residual() scales the phase)."""
         J = J.copy()
         J[self.n, :] = 0.0
         J[self.n, :self.n] = section.normal * self.system.scale / float(np.abs(section.normal) @ self.system.scale)
@@ -314,8 +319,12 @@ def _step(problem, point: _Point, ds: float, guard: bool = True):
         raise ShootingError(f"the corrector moved {np.linalg.norm(z - z_pred) / abs(ds):.2f} × ds from the prediction")
     new = _make_point(problem, z, flow, iterations, section, point.tangent)
     if guard and new.tangent @ point.tangent < MAX_TURN:
-        raise ShootingError(f"the tangent turned by {np.degrees(np.arccos(np.clip(new.tangent @ point.tangent, -1, 1))):.0f}°")
+        raise ShootingError(f"the tangent turned by {_turn_degrees(point, new):.0f}°")
     return new, iterations
+
+
+def _turn_degrees(a: _Point, b: _Point) -> float:
+    return float(np.degrees(np.arccos(np.clip(a.tangent @ b.tangent, -1.0, 1.0))))
 
 
 def _outside(orbit: Orbit) -> np.ndarray:
@@ -375,8 +384,9 @@ def _locate(problem, before: _Point, after: _Point, ds: float, kind: str, test, 
             converged = True
             break
     if converged:
-        V, A, f = best.orbit.speed, best.amplitude, best.orbit.frequency_hz
-    elif kind == "fold":     # the extreme of V's cubic Hermite interpolant in s (values and slopes dV/ds)
+        return SpecialPoint(kind, best.orbit.speed, best.amplitude, best.orbit.frequency_hz,
+                            (before.orbit.speed, after.orbit.speed), True, index)
+    if kind == "fold":       # the extreme of V's cubic Hermite interpolant in s (values and slopes dV/ds)
         d0, d1 = (problem.sigma[-1] * ds * test(p) for p in (before, after))
         V0, V1 = before.orbit.speed, after.orbit.speed
         w = np.linspace(0.0, 1.0, 1001)
@@ -384,20 +394,14 @@ def _locate(problem, before: _Point, after: _Point, ds: float, kind: str, test, 
                  + (w**3 - w**2) * d1)
         k = int(np.argmin(cubic) if d0 * np.sign(ds) < 0 or (d0 == 0 and d1 > 0) else np.argmax(cubic))
         V, w = float(cubic[k]), w[k]
-        A = (1 - w) * before.amplitude + w * after.amplitude
-        f = (1 - w) * before.orbit.frequency_hz + w * after.orbit.frequency_hz
     else:                    # interpolate the test function linearly between the bracket
         ga, gb = test(before), test(after)
         w = ga / (ga - gb) if np.isfinite(ga) and np.isfinite(gb) and ga != gb else 0.5
         w = min(max(w, 0.0), 1.0)
         V = (1 - w) * before.orbit.speed + w * after.orbit.speed
-        A = (1 - w) * before.amplitude + w * after.amplitude
-        f = (1 - w) * before.orbit.frequency_hz + w * after.orbit.frequency_hz
-    return SpecialPoint(kind, V, A, f, (before.orbit.speed, after.orbit.speed), converged, index)
-
-
-def _speed_component(problem):
-    return lambda point: float(point.tangent[problem.n + 1])
+    A = (1 - w) * before.amplitude + w * after.amplitude
+    f = (1 - w) * before.orbit.frequency_hz + w * after.orbit.frequency_hz
+    return SpecialPoint(kind, V, A, f, (before.orbit.speed, after.orbit.speed), False, index)
 
 
 def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch: Branch,
@@ -410,24 +414,32 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         if progress is not None:
             progress(point.orbit, point.amplitude)
 
+    def tv(p: _Point) -> float:          # the tangent's speed component: its sign change is a fold
+        return float(p.tangent[problem.n + 1])
+
+    def end(kind: str, reason: str) -> None:
+        branch.end_kind, branch.end_reason = kind, reason
+
+    hopf_reason = f"amplitude below amplitude_min = {options.amplitude_min:g} (a Hopf point)"
+
     record(first)
     point, ds = first, options.ds
     lo, hi = options.speed_range
     while True:
         if len(branch.orbits) >= options.max_points:
-            branch.end_reason = f"max_points = {options.max_points} reached"
+            end("max_points", f"max_points = {options.max_points} reached")
             break
         try:
             new, iterations = _step(problem, point, ds, guard=ds > CORNER_STEP * options.ds_min)
         except FlowError as error:
             if ds / 2 < options.ds_min:
-                branch.end_reason = f"the system refused the orbit: {error}"
+                end("refused", f"the system refused the orbit: {error}")
                 break
             ds /= 2
             continue
         except (ShootingError, np.linalg.LinAlgError) as error:
             if ds / 2 < options.ds_min:
-                branch.end_reason = f"the step fell below ds_min = {options.ds_min:g}: {error}"
+                end("step", f"the step fell below ds_min = {options.ds_min:g}: {error}")
                 break
             ds /= 2
             continue
@@ -435,17 +447,15 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         if new.tangent @ point.tangent < MAX_TURN:
             branch.points.append(SpecialPoint("corner", new.orbit.speed, new.amplitude, new.orbit.frequency_hz,
                                               (point.orbit.speed, new.orbit.speed), False, index,
-                                              "the tangent turned by "
-                                              f"{np.degrees(np.arccos(np.clip(new.tangent @ point.tangent, -1, 1))):.0f}°"
-                                              " (a kink of the right-hand side on the orbit)"))
-        tv = _speed_component(problem)
+                                              f"the tangent turned by {_turn_degrees(point, new):.0f}° (a kink of "
+                                              "the right-hand side on the orbit)"))
         if np.sign(tv(new)) != np.sign(tv(point)) and tv(point) != 0:
             fold = _locate(problem, point, new, ds, "fold", tv, index)
             last = next((p for p in reversed(branch.points) if p.kind == "fold"), None)
             if fold.amplitude < options.amplitude_min:     # through the equilibrium: a Hopf point
-                fold.kind, fold.note = "hopf", "the branch returned to the equilibrium"
+                fold.kind, fold.note = "hopf", HOPF_NOTE
                 branch.points.append(fold)
-                branch.end_reason = f"amplitude below amplitude_min = {options.amplitude_min:g} (a Hopf point)"
+                end("hopf", hopf_reason)
                 break
             if last is not None and last.index >= index - 2 and abs(last.speed - fold.speed) <= FOLD_NOISE * abs(fold.speed):
                 branch.points.remove(last)     # a fold pair within the noise: no turn at all
@@ -461,7 +471,7 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
             elif last is not None and last.kind == kind and last.index >= index - 2:
                 branch.points.remove(last)     # out and back within two orbits: the jitter of a non-smooth branch
             else:
-                branch.points.append(_locate(problem, point, new, ds, kind, lambda p: test(p), index))
+                branch.points.append(_locate(problem, point, new, ds, kind, test, index))
         for name in sorted(set(point.flags) | set(new.flags)):
             was, now = bool(point.flags.get(name)), bool(new.flags.get(name))
             if was != now:
@@ -474,12 +484,11 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         point = new
         if new.amplitude < options.amplitude_min:
             branch.points.append(SpecialPoint("hopf", new.orbit.speed, new.amplitude, new.orbit.frequency_hz,
-                                              (new.orbit.speed, new.orbit.speed), False, index + 1,
-                                              "the branch returned to the equilibrium"))
-            branch.end_reason = f"amplitude below amplitude_min = {options.amplitude_min:g} (a Hopf point)"
+                                              (new.orbit.speed, new.orbit.speed), False, index + 1, HOPF_NOTE))
+            end("hopf", hopf_reason)
             break
         if not lo <= new.orbit.speed <= hi:
-            branch.end_reason = f"speed {new.orbit.speed:.6g} left the range [{lo:g}, {hi:g}]"
+            end("speed_range", f"speed {new.orbit.speed:.6g} left the range [{lo:g}, {hi:g}]")
             break
         if iterations <= GROW_ITERATIONS:
             ds = min(ds * 1.5, options.ds_max)

@@ -49,18 +49,13 @@ class FlowError(RuntimeError):
 @dataclass
 class Flow:
     """A trapezoidal run: samples (N + 1, n) at times k·h; with sensitivities the monodromy (n, n),
-    ∂x_N/∂T and ∂x_N/∂V (n,), and F at both ends. ``rhs_calls`` and ``jacobian_calls`` count the work."""
+    ∂x_N/∂T and ∂x_N/∂V (n,); F at the start."""
 
     trajectory: np.ndarray
-    step: float
     monodromy: np.ndarray | None
     d_period: np.ndarray | None
     d_speed: np.ndarray | None
     rhs_start: np.ndarray
-    rhs_end: np.ndarray
-    rhs_calls: int
-    jacobian_calls: int
-    newton_iterations: int
 
     @property
     def end(self) -> np.ndarray:
@@ -81,22 +76,18 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
         raise ValueError(f"x0: must be {n} finite numbers")
     atol = tolerance * system.scale
     eye = np.eye(n)
-    calls = {"rhs": 0, "jac": 0}
 
     def rhs(y):
-        calls["rhs"] += 1
         f = system.rhs(y, speed)
         if not np.all(np.isfinite(f)):
             raise FlowError(f"the right-hand side is not finite at t = {k * h:.6g}")
         return f
 
     def jac(y):
-        calls["jac"] += 1
         return system.jacobian(y, speed)
 
     def rhs_speed(y):
         dv = SPEED_STEP * max(abs(speed), 1.0)
-        calls["rhs"] += 2
         return (system.rhs(y, speed + dv) - system.rhs(y, speed - dv)) / (2 * dv)
 
     k = 0
@@ -110,7 +101,6 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
     if sensitivities:
         Phi, s, p = eye.copy(), np.zeros(n), np.zeros(n)
         FV0 = rhs_speed(x)
-    iterations = 0
     for k in range(steps):
         x1 = x + h * F0
         for it in range(2 * MAX_ITERATIONS + 1):
@@ -127,7 +117,6 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
             x1 = x1 - scipy.linalg.lu_solve(lu, G)
         else:
             raise FlowError(f"the trapezoidal step at t = {k * h:.6g} did not converge (step {h:.3g})")
-        iterations += it
         if sensitivities:
             J1 = jac(x1)
             lu1 = scipy.linalg.lu_factor(eye - h / 2 * J1)
@@ -144,5 +133,5 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
             fresh = False
         x, F0 = x1, F1
         out[k + 1] = x
-    return Flow(out, h, Phi if sensitivities else None, s if sensitivities else None, p if sensitivities else None,
-                f_start, F0, calls["rhs"], calls["jac"], iterations)
+    return Flow(out, Phi if sensitivities else None, s if sensitivities else None, p if sensitivities else None,
+                f_start)

@@ -8,12 +8,12 @@ map (flow.trapezoidal). Converged when every |r_i| ≤ tolerance·scale_i.
 
 Floquet multipliers: the eigenvalues of Φ at the converged orbit. One of them is the trivial
 multiplier 1 of an autonomous orbit, the one whose eigenvector is the flow direction F(x0); its
-distance from 1 (``trivial_error``) measures the orbit's accuracy (for a smooth right-hand side
+distance from 1 (``trivial_error``) measures the orbit's accuracy: for a smooth right-hand side
 the trapezoidal map is the exact flow of a nearby smooth field, so its orbits keep the multiplier 1
-at any step; a kink in F, such as a flange contact or a contact-point jump, makes it an O(h) error). Near a fold the
-trivial and the fold's multiplier meet (a 2×2 Jordan block), and an error ε of Φ moves both by
-about √ε there. The orbit is stable when
-every other multiplier lies inside the unit circle.
+at any step; a kink in F, such as a flange contact or a contact-point jump, makes it an O(h) error.
+Near a fold the trivial and the fold's multiplier meet (a 2×2 Jordan block), and an error ε of Φ
+moves both by about √ε there. The orbit is stable when every other multiplier lies inside the unit
+circle.
 """
 from __future__ import annotations
 
@@ -95,27 +95,23 @@ class Orbit:
         return self.max_multiplier < 1.0
 
 
-def floquet(monodromy: np.ndarray, direction: np.ndarray | None = None,
-            scale: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+def floquet(monodromy: np.ndarray, direction: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
     """(nontrivial multipliers by decreasing modulus, |μ_trivial − 1|) of a monodromy matrix. The
     trivial multiplier is the one whose eigenvector is most nearly parallel to ``direction`` (the
     flow F(x0), in coordinates divided by ``scale``): with slow modes several multipliers lie near
-    1, and the nearest to 1 need not be the trivial one. Without a direction, the nearest to 1."""
-    if direction is None:
-        mu = np.linalg.eigvals(monodromy)
-        k = int(np.argmin(np.abs(mu - 1.0)))
-    else:
-        s = np.ones(len(monodromy)) if scale is None else np.asarray(scale, dtype=float)
-        mu, vectors = np.linalg.eig(monodromy / s[:, None] * s[None, :])     # similar: same multipliers
-        f = np.asarray(direction) / s
-        alignment = np.abs(vectors.conj().T @ f) / (np.linalg.norm(vectors, axis=0) * np.linalg.norm(f))
-        k = int(np.argmax(alignment))
+    1, and the nearest to 1 need not be the trivial one."""
+    s = np.asarray(scale, dtype=float)
+    mu, vectors = np.linalg.eig(monodromy / s[:, None] * s[None, :])     # similar: same multipliers
+    f = np.asarray(direction) / s
+    alignment = np.abs(vectors.conj().T @ f) / (np.linalg.norm(vectors, axis=0) * np.linalg.norm(f))
+    k = int(np.argmax(alignment))
     rest = np.delete(mu, k)
     return rest[np.argsort(-np.abs(rest), kind="stable")], float(abs(mu[k] - 1.0))
 
 
 def orbit_from_flow(x0, period, speed, steps, flow: Flow, iterations: int, residual: float,
-                    scale: np.ndarray | None = None) -> Orbit:
+                    scale: np.ndarray) -> Orbit:
+    """The Orbit of a converged shooting: the run with sensitivities ``flow`` from x0 over the period."""
     multipliers, trivial = floquet(flow.monodromy, flow.rhs_start, scale)
     return Orbit(np.array(x0, dtype=float), float(period), float(speed), steps, flow.trajectory, multipliers, trivial,
                  iterations, residual, flow.monodromy, flow.d_speed)
