@@ -27,7 +27,7 @@ import scipy.optimize
 from vehicle.builder import BuiltVehicle
 
 from stability.numerics.equilibrium import KMH, EquilibriumError, continue_to, initial_state
-from stability.numerics.linear import MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ
+from stability.numerics.linear import candidate_modes
 from stability.numerics.orbits import (Branch, ContinuationOptions, FlowError, Orbit, ShootingError, branch_from_hopf,
                                        continue_branch, hopf_start, periodic_orbit)
 from stability.numerics.vehicle_system import VehicleSystem
@@ -68,9 +68,10 @@ class HopfPoint:
                 "becomes": "unstable" if self.destabilizing else "stable"}
 
 
-def _band(values: np.ndarray) -> np.ndarray:
-    f = values.imag / (2 * math.pi)
-    return np.flatnonzero((f > MIN_FREQUENCY_HZ) & (f < MAX_FREQUENCY_HZ))
+def _tracked(values: np.ndarray, omega: float) -> int:
+    """The index of the candidate mode (linear.candidate_modes) whose frequency is nearest ω (rad/s)."""
+    b = candidate_modes(values)
+    return int(b[np.argmin(np.abs(values[b].imag - omega))])
 
 
 def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float = 2.0 / KMH,
@@ -97,7 +98,7 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
         except EquilibriumError as exc:
             skipped.append((estimate, f"no equilibrium: {exc}"))
             continue
-        band = _band(values)
+        band = candidate_modes(values)
         if band.size == 0:
             skipped.append((estimate, "no oscillatory mode"))
             continue
@@ -105,8 +106,7 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
 
         def real_part(V):
             values, _, _ = spectrum(V)
-            b = _band(values)
-            return float(values[b[np.argmin(np.abs(values[b].imag - target))]].real)
+            return float(values[_tracked(values, target)].real)
         lo, hi = estimate - bracket, estimate + bracket
         try:
             g_lo, g_hi = real_part(lo), real_part(hi)
@@ -118,8 +118,7 @@ def hopf_points(system: VehicleSystem, crossings: list[float], *, bracket: float
             continue
         V = scipy.optimize.brentq(real_part, lo, hi, xtol=HOPF_XTOL)
         values, vectors, x = spectrum(V)
-        b = _band(values)
-        k = b[np.argmin(np.abs(values[b].imag - target))]
+        k = _tracked(values, target)
         points.append(HopfPoint(float(V), float(values[k].imag), g_hi > 0, vectors[:, k], x))
     return points
 
@@ -356,7 +355,7 @@ def _mode_start(system: VehicleSystem, speed: float, amplitude: float) -> tuple:
     oscillatory mode, scaled so that its largest component is ``amplitude`` × the state's scale."""
     x = system.equilibrium_state()
     values, vectors = np.linalg.eig(system.jacobian(x, speed))
-    b = _band(values)
+    b = candidate_modes(values)
     k = b[np.argmax(values[b].real)]
     x0, _ = hopf_start(x, vectors[:, k], values[k].imag, amplitude, system.scale)
     return system.ode2_state(x0, speed)

@@ -27,7 +27,7 @@ from vehicle.builder import BuiltVehicle
 from stability.numerics.equilibrium import NEWTON_TOLERANCE, static_settings
 
 __all__ = ["MIN_FREQUENCY_HZ", "MAX_FREQUENCY_HZ", "LinearSystem", "ContactLinearization",
-           "contact_linearization", "Eigen", "linearize", "eigen", "state_matrix"]
+           "contact_linearization", "Eigen", "candidate_modes", "linearize", "eigen", "state_matrix"]
 
 # Rules that decide which eigenvalues can be the hunting mode (documented in README "Method").
 MIN_FREQUENCY_HZ = 0.05   # below: non-oscillatory (real) modes
@@ -86,6 +86,13 @@ def contact_linearization(built: BuiltVehicle) -> ContactLinearization:
     return out
 
 
+def candidate_modes(values: np.ndarray) -> np.ndarray:
+    """Indices of the eigenvalues that can be the hunting mode (one per conjugate pair, Im λ > 0):
+    MIN_FREQUENCY_HZ < f < MAX_FREQUENCY_HZ."""
+    f = values.imag / (2 * np.pi)
+    return np.flatnonzero((f > MIN_FREQUENCY_HZ) & (f < MAX_FREQUENCY_HZ))
+
+
 @dataclass
 class Eigen:
     """Finite eigenvalues λ (1/s) of a system and, on first use of ``vectors``, its right eigenvectors
@@ -111,10 +118,8 @@ class Eigen:
         return -self.values.real / np.abs(self.values)
 
     def candidates(self) -> np.ndarray:
-        """Indices of the oscillatory modes that can be the hunting mode (one per conjugate pair, Im λ > 0):
-        MIN_FREQUENCY_HZ < f < MAX_FREQUENCY_HZ."""
-        f = self.frequency_hz
-        return np.flatnonzero((self.values.imag > 0) & (f > MIN_FREQUENCY_HZ) & (f < MAX_FREQUENCY_HZ))
+        """Indices of the oscillatory modes that can be the hunting mode (candidate_modes)."""
+        return candidate_modes(self.values)
 
     def least_damped(self) -> int:
         """Index of the candidate mode with the largest real part; when no mode oscillates (low speed,

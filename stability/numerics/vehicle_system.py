@@ -70,7 +70,8 @@ class VehicleSystem:
         self._mm = np.ix_(self.free[self.m], self.free[self.m])
         self.set_speed(mbs.variables.get("V", 1.0))
         # the massless rows' damping, constant (linear dampers): ∂f_d/∂q̇_d and ∂f_m/∂q̇_d
-        D = self._jacobians(self.state_of(self._q[self.free], self._v[self.free]))[1]
+        self._set(self.state_of(self._q[self.free], self._v[self.free]), None)
+        D = self._jacobians()[1]
         self._D_dd = D[np.ix_(self.d, self.d)]
         self._D_md = D[np.ix_(self.m, self.d)]
 
@@ -147,7 +148,7 @@ class VehicleSystem:
         nm = self.m.size
         return np.concatenate([x[nm:2 * nm], np.linalg.solve(self.mass_matrix(), f_m), v_d])
 
-    def _jacobians(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _jacobians(self) -> tuple[np.ndarray, np.ndarray]:
         """(∂f/∂q, ∂f/∂q̇) over the free coordinates at the configuration set."""
         n, mbs, free = self._q.size, self.built.mbs, self.free
         out = []
@@ -160,7 +161,7 @@ class VehicleSystem:
         x = np.asarray(x, dtype=float)
         _, v_d = self._forces(x, V)
         self._set(x, v_d)
-        K, D = self._jacobians(x)
+        K, D = self._jacobians()
         M = np.zeros((self.free.size, self.free.size))
         M[np.ix_(self.m, self.m)] = self.mass_matrix()
         return state_matrix(M, -D, -K, self.d)
@@ -179,8 +180,7 @@ class VehicleSystem:
 
     def flags(self, trajectory: np.ndarray) -> dict:
         """{'flange contact': whether a wheelset reaches the flange on the orbit}."""
-        y = self.lateral(trajectory)
-        return {"flange contact": bool(any(in_flange(v, self.onset) for v in (y.min(), y.max())))}
+        return {"flange contact": any(d["flange"] for d in self.describe(trajectory).values())}
 
     def describe(self, trajectory: np.ndarray) -> dict:
         """Per wheelset its amplitude and mean lateral shift (mm) and whether it reaches the flange."""
