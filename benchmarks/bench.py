@@ -145,8 +145,6 @@ def limit_cycle_branch(curve: bool, orbits: int = 20) -> dict:
     (the vehicle's right-hand sides and Jacobians, timed by wrapping them). Straight track: the branch
     from the Hopf point. The curve (R 6000 m, cant 0.06 m, calm) has no smooth Hopf point: the whole
     pipeline of `railhunt limit-cycles` (scans, time-integration starts, every branch), per orbit."""
-    from stability.numerics.limit_cycles import default_options, hopf_branch, hopf_estimates, hopf_points
-    from stability.numerics import limit_cycles as lc
     from stability.numerics.vehicle_system import VehicleSystem
     from stability.studies.cases import resolve_case
     from vehicle.builder import build
@@ -157,8 +155,8 @@ def limit_cycle_branch(curve: bool, orbits: int = 20) -> dict:
     r = resolve_case(case)
     built = build(r.model.spec, r.track)
     spent = {"rhs": [0, 0.0], "jacobian": [0, 0.0]}
-    for name in spent:
-        inner = getattr(VehicleSystem, name)
+    originals = {name: getattr(VehicleSystem, name) for name in spent}
+    for name, inner in originals.items():
 
         def timed(self, x, V, inner=inner, name=name):
             t0 = time.perf_counter()
@@ -167,22 +165,35 @@ def limit_cycle_branch(curve: bool, orbits: int = 20) -> dict:
             spent[name][1] += time.perf_counter() - t0
             return out
         setattr(VehicleSystem, name, timed)
-    t0 = time.perf_counter()
-    if curve:
-        result = lc.operating_point_cycles(built, r.U_y, (300.0, 600.0, 5.0), max_points=orbits)
-        count, what = len(result.rows), (f"the curve's whole pipeline (R 6000 m, cant 0.06 m, calm: {len(result.branches)} "
-                                         f"branches of ≤ {orbits} orbits, {len(result.rows)} orbits, time-integration "
-                                         "starts included)")
-    else:
-        crossings, _ = hopf_estimates(built, r.U_y, 300.0, 600.0, 10.0)
-        hopf = hopf_points(VehicleSystem(built, r.U_y), crossings)[0]
-        branch = hopf_branch(VehicleSystem(built, r.U_y), hopf, default_options((300, 600), max_points=orbits))
-        count, what = len(branch.orbits), f"{len(branch.orbits)}-orbit branch from the Hopf point {hopf.speed * KMH:.1f} km/h"
-    t = time.perf_counter() - t0
+    try:
+        t, count, what = _timed_branches(built, r.U_y, curve, orbits)
+    finally:
+        for name, inner in originals.items():       # the next benchmark times the plain methods
+            setattr(VehicleSystem, name, inner)
     where = ", ".join(f"{n} {c} calls {s:.1f} s ({1e6 * s / max(c, 1):.0f} µs each)" for n, (c, s) in spent.items())
     return {"name": f"limit cycles {'curve' if curve else 'straight'}",
             "what": f"{what}: {t / max(count, 1):.2f} s per orbit ({where}; the rest: time integration, LU "
                     "solves, eigenvalues, Python)", "median": t, "floor": None, "floor_what": ""}
+
+
+def _timed_branches(built, U_y: float, curve: bool, orbits: int) -> tuple[float, int, str]:
+    """(seconds, orbits computed, what) of limit_cycle_branch's computation."""
+    from stability.numerics import limit_cycles as lc
+    from stability.numerics.vehicle_system import VehicleSystem
+
+    t0 = time.perf_counter()
+    if curve:
+        result = lc.operating_point_cycles(built, U_y, (300.0, 600.0, 5.0), max_points=orbits)
+        count, what = len(result.rows), (f"the curve's whole pipeline (R 6000 m, cant 0.06 m, calm: {len(result.branches)} "
+                                         f"branches of ≤ {orbits} orbits, {len(result.rows)} orbits, time-integration "
+                                         "starts included)")
+    else:
+        crossings, _ = lc.hopf_estimates(built, U_y, 300.0, 600.0, 10.0)
+        system = VehicleSystem(built, U_y)
+        hopf = lc.hopf_points(system, crossings)[0]
+        branch = lc.hopf_branch(system, hopf, lc.default_options((300, 600), max_points=orbits))
+        count, what = len(branch.orbits), f"{len(branch.orbits)}-orbit branch from the Hopf point {hopf.speed * KMH:.1f} km/h"
+    return time.perf_counter() - t0, count, what
 
 
 def parallel(jobs: int, repeat: int) -> dict:

@@ -118,16 +118,19 @@ def run(args) -> CommandResult:
     rows_file = {"writer": None, "handle": None}
     resumed_rows = [row for _, rows in done.values() for row in rows]
 
-    def on_row(row):
-        if csv_path is None:
-            return
+    def writer(fields):
+        """The CSV, opened at the first row (new or resumed) with the resumed rows written first."""
         if rows_file["writer"] is None:
             rows_file["handle"] = csv_path.open("w", newline="")
-            rows_file["writer"] = csv.DictWriter(rows_file["handle"], fieldnames=list(row))
+            rows_file["writer"] = csv.DictWriter(rows_file["handle"], fieldnames=fields)
             rows_file["writer"].writeheader()
             rows_file["writer"].writerows(resumed_rows)
-        rows_file["writer"].writerow(row)
-        rows_file["handle"].flush()
+        return rows_file["writer"]
+
+    def on_row(row):
+        if csv_path is not None:
+            writer(list(row)).writerow(row)
+            rows_file["handle"].flush()
 
     saved = {origin: {"branch": b.to_dict(states=True), "rows": rows} for origin, (b, rows) in done.items()}
     with tqdm(desc="limit cycles", unit="orbit", disable=args.no_progress) as bar:
@@ -145,14 +148,11 @@ def run(args) -> CommandResult:
             result = operating_point_cycles(built, r.U_y, r.scan_kmh, flange_start_kmh=flange_speeds,
                                             max_points=args.max_points, steps=args.steps_per_period, on_row=on_row,
                                             progress=progress, done=done, on_branch=on_branch)
+            if csv_path is not None and resumed_rows:
+                writer(list(resumed_rows[0]))          # everything resumed: the rows are written all the same
         finally:
             if rows_file["handle"] is not None:
                 rows_file["handle"].close()
-    if csv_path is not None and rows_file["writer"] is None and resumed_rows:
-        with csv_path.open("w", newline="") as f:       # everything was resumed: rewrite the rows
-            writer = csv.DictWriter(f, fieldnames=list(resumed_rows[0]))
-            writer.writeheader()
-            writer.writerows(resumed_rows)
     v_nl = None if result.speed is None else result.speed * KMH
     data = {**result.to_dict(), "linear": {m: {"status": x["status"], "critical_speed_kmh": x["critical_speed_kmh"],
                                                "frequency_hz": x["frequency_hz"]} for m, x in linear.items()},
