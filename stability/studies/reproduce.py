@@ -189,8 +189,8 @@ def _limit_cycle_outputs(o: Outputs, cycles: dict, conditions, compare) -> None:
         for c in (conditions[wind], compare[wind]):
             if c.critical_speed_kmh is not None:
                 ax.axvline(c.critical_speed_kmh, ls=":", color="0.4")
-                ax.annotate(f"{c.linearization[0]} {c.critical_speed_kmh:.1f}", (c.critical_speed_kmh, 0),
-                            rotation=90, fontsize=7, va="bottom")
+                ax.annotate(f"{c.linearization[0]} {c.critical_speed_kmh:.1f} km/h", (c.critical_speed_kmh, 0),
+                            xytext=(3, 2), textcoords="offset points", rotation=90, fontsize=7, va="bottom")
         v_nl = row.get("nonlinear_critical_speed_kmh")
         ax.set_title(f"{wind}: {row.get('status')}" + ("" if v_nl is None else f", {v_nl:.1f} km/h"), fontsize=9)
         ax.set_xlabel(plots.SPEED_LABEL)
@@ -198,6 +198,8 @@ def _limit_cycle_outputs(o: Outputs, cycles: dict, conditions, compare) -> None:
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
+    fig.suptitle(f"Periodic solutions of {MODEL}, R = 6000 m, cant 0.06 m, wind {WINDS['outer']:g} m/s "
+                 "(stable solid, unstable dashed; dotted: the linear estimates)", fontsize=9)
     o.figure("fig_limit_cycles", fig)
     o.table("limit_cycles", ["wind", "status", "nonlinear_critical_speed_kmh", "basis", "hopf_kmh", "folds",
                              "service_speed_kmh", "warnings"],
