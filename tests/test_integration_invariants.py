@@ -45,7 +45,7 @@ def record(built, U_y, state, speed, duration, step=nl.STEP, tolerance=nl.TOLERA
     def watch(sample, st):
         t.append(sample["t"])
         y.append(sample["y"])
-        q.append(st[0])
+        q.append(st()[0])
         return True
 
     assert sim.run(state, lambda _: speed, duration, watch)
@@ -88,6 +88,15 @@ def curve_cycle():
     return r, built, nl.settled_cycle(built, r.U_y, 468 / KMH)
 
 
+@functools.lru_cache(maxsize=None)
+def flange_start():
+    """The nonlinear command's flange start on the curve at 468 km/h (q, q̇, q̈), with curve_cycle's vehicle."""
+    r, built, _ = curve_cycle()
+    solve_equilibrium(built, 468 / KMH, r.U_y)
+    q0 = np.array(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
+    return nl._start_state(nl.Simulation(built, r.U_y, nl.STEP, tqdm(disable=True)), q0)
+
+
 def test_newton_tolerance_does_not_move_the_limit_cycle():
     r, built, cycle = curve_cycle()
     assert cycle is not None and cycle.amplitude > 1e-4
@@ -111,9 +120,7 @@ def test_near_the_flange_the_run_takes_the_flange_step():
     or heading for it, then goes on at ``step`` (the runs part), and hands ``watch`` one sample per
     ``step`` throughout."""
     r, built, _ = curve_cycle()
-    solve_equilibrium(built, 468 / KMH, r.U_y)
-    q0 = np.array(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
-    start = nl._start_state(nl.Simulation(built, r.U_y, nl.STEP, tqdm(disable=True)), q0)
+    start = flange_start()
     t, y, _ = record(built, r.U_y, start, 468 / KMH, 0.3)
     fine_t, fine_y, _ = record(built, r.U_y, start, 468 / KMH, 0.3, step=nl.FLANGE_STEP, flange_step=None)
     every = round(nl.STEP / nl.FLANGE_STEP)
@@ -125,3 +132,23 @@ def test_near_the_flange_the_run_takes_the_flange_step():
     impact = int(np.argmax(np.abs(fine_y[::every, 0] - fine_y[0, 0]) > 10e-3))   # across to the other flange
     assert np.all(same[:parted]) and 0 < impact < parted < len(t)
     assert np.abs(y[parted:] - fine_y[::every][parted:]).max() > 1e-6
+
+
+def test_records_of_the_last_right_hand_side_are_those_of_the_state_reached():
+    """The pre-step takes each sample's records (y, ΣY, Y/Q) from the wheel–rail kernel's last
+    evaluation, the right-hand side at the solution of the step before (WheelRailSet.latest): at every
+    step of a flange start — fine and coarse segments, switches between them — they equal the records
+    evaluated afresh at the state reached, bit for bit."""
+    r, built, _ = curve_cycle()
+    sim, start = nl.Simulation(built, r.U_y, nl.STEP, tqdm(disable=True)), flange_start()
+    wheelsets, compared = built.wheel_rail_set, []
+
+    def watch(sample, state):
+        q, q_t, _ = state()
+        fresh = wheelsets.records(q[sim._columns], q_t[sim._columns])
+        compared.append([sample["y"] == fresh[:, nl._Y].tolist(), sample["sum_y"] == fresh[:, nl._SUM_Y].tolist(),
+                         sample["y_over_q"] == fresh[:, nl._Y_OVER_Q:nl._Y_OVER_Q + 2].tolist()])
+        return True
+
+    assert sim.run(start, lambda _: 468 / KMH, 0.4, watch)
+    assert len(compared) == round(0.4 / nl.STEP) and np.all(compared)

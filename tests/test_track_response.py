@@ -104,7 +104,7 @@ def sine_runs():
 
         def watch(sample, state):
             t.append(sample["t"])
-            states.append(np.array(state[0]) - q0)
+            states.append(state()[0] - q0)
             return True
 
         assert sim.run(sim.state(), lambda _: V, DURATION, watch)

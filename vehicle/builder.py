@@ -42,7 +42,7 @@ from wheelrail.wheelset_set import WheelRailSet, add_wheel_rail_set
 from .contact_tables import contact_tables_for
 from .preload import static_wheel_load, vertical_preloads
 from .spec import GROUND, AntiRollBar, ContactSpec, Element, Track, VehicleSpec
-from .track import body_acceleration, place, rotation_z
+from .track import body_acceleration_terms, place, rotation_z
 
 __all__ = ["COORDINATE_NAMES", "PAPER_DOFS", "Coordinate", "BuiltVehicle", "Assembly",
            "gravity_roll_stiffness", "creep_options", "build"]
@@ -99,6 +99,7 @@ class BuiltVehicle:
     solved_at: tuple[float, float] | None = None  # operating point (V, U_y) of the stored equilibrium
     _ode2_indices: np.ndarray | None = field(default=None, init=False, repr=False)
     _load_vectors: dict = field(default_factory=dict, init=False, repr=False)   # the mass loads' vectors set
+    _load_terms: dict = field(default_factory=dict, init=False, repr=False)     # body_acceleration_terms per body
 
     def set_operating_point(self, speed: float, lateral_air_velocity: float = 0.0) -> None:
         """Speed V (m/s, > 0) and lateral air velocity U_y (m/s, track frame) for the next solve."""
@@ -106,8 +107,13 @@ class BuiltVehicle:
             raise ValueError(f"speed = {speed!r} m/s: must be > 0")
         self.mbs.variables["V"] = float(speed)
         self.mbs.variables["U_y"] = float(lateral_air_velocity)
+        if not self._load_terms:
+            self._load_terms.update({name: body_acceleration_terms(self.track, self.headings[name])
+                                     for name in self.mass_loads})
+        v2 = speed**2
         for name, load in self.mass_loads.items():   # a time integration's ramp calls this at every step
-            vector = body_acceleration(self.track, speed, self.headings[name]).tolist()
+            (g0, g1, g2), (c0, c1, c2) = self._load_terms[name]
+            vector = [g0 + v2 * c0, g1 + v2 * c1, g2 + v2 * c2]      # body_acceleration, in floats
             if self._load_vectors.get(name) != vector:
                 self.mbs.SetLoadParameter(load, "loadVector", vector)
                 self._load_vectors[name] = vector

@@ -14,7 +14,7 @@ import numpy as np
 
 from .spec import G, Track
 
-__all__ = ["arc_pose", "rotation_z", "place", "body_acceleration"]
+__all__ = ["arc_pose", "rotation_z", "place", "body_acceleration", "body_acceleration_terms"]
 
 
 def arc_pose(s: float, curvature: float) -> tuple[np.ndarray, float]:
@@ -38,6 +38,17 @@ def place(point, curvature: float) -> tuple[np.ndarray, float]:
     return centre + rotation_z(heading) @ np.array([0.0, y, z]), heading
 
 
+def body_acceleration_terms(track: Track, heading: float) -> tuple[list[float], list[float]]:
+    """The two parts of :func:`body_acceleration` on a body at track heading ``heading`` (rad): gravity
+    (m/s²) and the centrifugal acceleration per (m/s)² of speed (1/m), so that the acceleration at speed V
+    is gravity + V²·centrifugal (plain floats: a speed ramp asks at every time step)."""
+    kappa = track.curvature
+    tilt = -math.copysign(track.cant_angle, kappa) if kappa else 0.0  # track plane about x (outer rail up)
+    c, s = math.cos(tilt), math.sin(tilt)
+    ax, ay = kappa * math.sin(heading), -kappa * math.cos(heading)   # V²|κ| along (−sin h, cos h), per V²
+    return [0.0, -G * s, -G * c], [ax, c * ay, -s * ay]
+
+
 def body_acceleration(track: Track, speed: float, heading: float) -> np.ndarray:
     """Gravity plus centrifugal acceleration (m/s²) on a body at track heading ``heading`` (rad).
 
@@ -45,9 +56,5 @@ def body_acceleration(track: Track, speed: float, heading: float) -> np.ndarray:
     points to the inner rail), centrifugal V²·|κ| horizontally away from the curve centre, i.e. the
     in-plane part V²|κ|·cos θ towards the outer rail and V²|κ|·sin θ into the track.
     """
-    kappa = track.curvature
-    tilt = -math.copysign(track.cant_angle, kappa) if kappa else 0.0  # track plane about x (outer rail up)
-    c, s = math.cos(tilt), math.sin(tilt)
-    radial = -speed**2 * kappa                       # horizontal, along (−sin h, cos h) of the heading
-    ax, ay = -radial * math.sin(heading), radial * math.cos(heading)   # (called every time step: plain floats)
-    return np.array([ax, -G * s + c * ay, -G * c - s * ay])
+    gravity, centrifugal = body_acceleration_terms(track, heading)
+    return np.array(gravity) + speed**2 * np.array(centrifugal)

@@ -39,6 +39,7 @@ class WheelRailSet:
         self._forces, self._loads = np.zeros(6 * len(self.elements)), np.zeros((len(self.elements), len(LOADS)))
         self._variables = self.elements[0].variables
         self._rails = None       # the rails' offsets that _params holds
+        self.evaluations = 0     # compiled kernel evaluations so far (what ``latest`` reports is the last one's)
 
     @property
     def compiled(self) -> bool:
@@ -50,6 +51,7 @@ class WheelRailSet:
         """The compiled kernel into _forces and _loads, with the speed and the rails' offsets as they
         stand; an element's ``out_of_range`` set as its Python kernel sets it."""
         rails = [(*e.rail, e.gauge) for e in self.elements]
+        self.evaluations += 1
         if rails != self._rails:
             self._params[:, _RAIL:_RAIL + 3] = [r[:3] for r in rails]
             self._params[:, _GAUGE] = [r[3] for r in rails]
@@ -76,6 +78,12 @@ class WheelRailSet:
         integration records at every step (on the elements' own contact splines, ``compiled``)."""
         self._evaluate(q, q_t)
         return self._loads.copy()
+
+    def latest(self) -> list[list[float]]:
+        """The rows of ``records`` at the state and speed of the last compiled evaluation (right-hand side
+        or ``records``), as lists: an implicit step ends with the right-hand side at its solution, so a
+        time integration reads the records of the state it has reached here without evaluating again."""
+        return self._loads.tolist()
 
     def exudyn_jacobian(self, q, q_t, factor_q: float, factor_v: float) -> np.ndarray:
         """(6·n, 6·n) block-diagonal: each element's WheelRailElement.exudyn_jacobian."""

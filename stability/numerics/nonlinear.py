@@ -329,8 +329,8 @@ class Simulation:
 
     def run(self, state, speed_of, duration: float, watch) -> bool:
         """Integrate from ``state`` (q, v, a) for up to ``duration`` s with the speed ``speed_of(t)``
-        (m/s, t from the start of this run); ``watch(sample, state)`` gets the sample (dict) and the
-        state (q, q_t, q_tt lists) at every ``step`` and returns False to stop. Near the flange the run
+        (m/s, t from the start of this run); ``watch(sample, state)`` gets the sample (dict) and a
+        function ``state()`` of the state (q, q_t, q_tt arrays) at every ``step`` and returns False to stop. Near the flange the run
         takes ``flange_step`` (the class doc). Returns False when the solver failed (self.error says
         why)."""
         self.built.set_operating_point(speed_of(0.0), self.U_y)
@@ -358,19 +358,20 @@ class Simulation:
         sd.SetODE2Coordinates_t(v.tolist(), init)
         sd.SetODE2Coordinates_tt(a.tolist(), init)
 
-    def _shift_and_rate(self, state) -> tuple[np.ndarray, np.ndarray]:
+    def _shift_and_rate(self, state) -> tuple[list[float], list[float]]:
         """Each wheelset's lateral shift relative to the rails (m) and lateral velocity (m/s) in a state."""
         q, q_t = (np.asarray(x)[self._columns] for x in state[:2])
         records = self.built.wheel_rail_set.records(q, q_t)
-        return records[:, _Y], records[:, _Y_T]
+        return records[:, _Y].tolist(), records[:, _Y_T].tolist()
 
-    def _near_flange(self, y: np.ndarray, y_t: np.ndarray) -> bool:
+    def _near_flange(self, y: list[float], y_t: list[float]) -> bool:
         """Whether a wheelset's lateral shift relative to the rails y (m), or where its lateral velocity
         y_t (m/s) takes it in FLANGE_LOOKAHEAD steps, lies within FLANGE_ZONE of its flange."""
         left, right = self.onset
-        ahead = y + (FLANGE_LOOKAHEAD * self.step) * y_t
-        return bool((left is not None and max(y.max(), ahead.max()) >= left - FLANGE_ZONE) or
-                    (right is not None and min(y.min(), ahead.min()) <= right + FLANGE_ZONE))
+        lookahead = FLANGE_LOOKAHEAD * self.step
+        ahead = [a + lookahead * b for a, b in zip(y, y_t)]
+        return bool((left is not None and max(max(y), max(ahead)) >= left - FLANGE_ZONE) or
+                    (right is not None and min(min(y), min(ahead)) <= right + FLANGE_ZONE))
 
     def _segment(self, state, speed_of, start: float, duration: float, watch, near: bool):
         """Exudyn's solver from ``state`` at ``start`` (s of the run) to ``duration``, at flange_step
@@ -382,33 +383,38 @@ class Simulation:
         every = round(self.step / h)           # fine steps per step: a sample at every step
         wheelsets, columns = self.built.wheel_rail_set, self._columns
         lo, hi = self._y_range
-        lowest, highest = lo.max(), hi.min()       # every wheelset's shift inside these is inside its table
-        switch, count = [None, start], [0]
+        lowest, highest = float(lo.max()), float(hi.min())   # every wheelset's shift inside these is inside its table
+        switch, count, seen = [None, start], [0], [wheelsets.evaluations]
+
+        def current():   # the state at the start of the coming step: (q, q̇, q̈)
+            return sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), sd.GetODE2Coordinates_tt()
 
         def pre(mbs_, t):   # t: end of the coming step (from the segment's start); the state: its start
             t0 = start + t - h
             on_step = count[0] % every == 0
             count[0] += 1
-            q, q_t = sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t()
-            records = wheelsets.records(np.asarray(q)[columns], np.asarray(q_t)[columns])
-            y, y_t = records[:, _Y], records[:, _Y_T]
-            if y.min() < lowest or y.max() > highest:
-                k = int(np.argmax((y < lo) | (y > hi)))
+            if wheelsets.evaluations == seen[0]:     # no right-hand side yet in this segment
+                wheelsets.records(sd.GetODE2Coordinates()[columns], sd.GetODE2Coordinates_t()[columns])
+            seen[0] = wheelsets.evaluations          # else the last one was at this state (WheelRailSet.latest)
+            rows = wheelsets.latest()
+            y = [r[_Y] for r in rows]
+            if min(y) < lowest or max(y) > highest:
+                k = next(k for k, v in enumerate(y) if not lo[k] <= v <= hi[k])
                 self.left_table = {"wheelset": self.wheelsets[k], "y_mm": y[k] * 1e3, "t_s": self.time + t0,
                                    "speed_kmh": self.built.speed * KMH, "table_mm": [lo[k] * 1e3, hi[k] * 1e3]}
                 self.stopped = True
                 return False
-            q_tt = sd.GetODE2Coordinates_tt()
-            if on_step and self._adaptive and self._near_flange(y, y_t) != near and count[0] > 1:
-                switch[:] = [tuple(np.array(x) for x in (q, q_t, q_tt)), t0]
+            if on_step and self._adaptive and count[0] > 1 and self._near_flange(y, [r[_Y_T] for r in rows]) != near:
+                switch[:] = [tuple(np.array(x) for x in current()), t0]
                 return False
             if on_step:
-                sample = {"t": t0, "V": self.built.speed, "s": self.distance, "y": y.tolist(),
-                          "rail_y": [e.rail[0] for e in self.elements], "sum_y": records[:, _SUM_Y].tolist(),
-                          "y_over_q": records[:, _Y_OVER_Q:_Y_OVER_Q + 2].tolist(),
+                q_tt = sd.GetODE2Coordinates_tt()
+                sample = {"t": t0, "V": self.built.speed, "s": self.distance, "y": y,
+                          "rail_y": [e.rail[0] for e in self.elements], "sum_y": [r[_SUM_Y] for r in rows],
+                          "y_over_q": [r[_Y_OVER_Q:_Y_OVER_Q + 2] for r in rows],
                           "frame_acc": [c * q_tt[i + 1] - s * q_tt[i] for i, c, s in self.frames]}
                 self._last_sample = t0
-                if not watch(sample, (q, q_t, q_tt)):   # lists; Period keeps them as arrays
+                if not watch(sample, current):
                     self.stopped = True
                     return False
             v = speed_of(start + t)
@@ -466,6 +472,7 @@ class _Periods:
         self.last_amplitude = self.last_frequency = None
 
     def feed(self, s: dict, state) -> Period | None:
+        """Take one sample; ``state()`` gives the state there (None: no end states). The period it closes, if any."""
         self.samples.append(s)
         y = s["y"][self.reference] - self.centre
         band = 0.1 * (self.last_amplitude or 0.0) + 1e-7
@@ -486,7 +493,7 @@ class _Periods:
                   for k in range(y.shape[1])]
         t0, t1 = ss[0]["t"], ss[-1]["t"]
         p = Period(t0, t1, float(np.mean([s["V"] for s in ss])), 1.0 / max(t1 - t0, 1e-9), amplitudes, flange, yq,
-                   None if state is None else tuple(np.array(x) for x in state))
+                   None if state is None else tuple(np.array(x) for x in state()))
         self.periods.append(p)
         self.reference = int(np.argmax(amplitudes))
         self.centre = float(y[:, self.reference].mean())

@@ -138,7 +138,8 @@ def track_run(built, U_y: float, track, speed: float, length: float, *, step: fl
 
         def record(sample, state):
             samples.append(sample)
-            poses.append([[0.0 if i is None else state[0][i] for i in row] for row in pose])
+            q = state()[0]
+            poses.append([[0.0 if i is None else q[i] for i in row] for row in pose])
             return True
 
         try:
