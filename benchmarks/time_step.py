@@ -11,19 +11,20 @@ Default vehicle (paper_vehicle, profiles), stability.numerics.nonlinear.Simulati
    the 0.5 ms run at tolerance 1e-10.
 2. **Flange transients** — from the nonlinear command's flange start (the leading wheelset pushed to
    1.05 × its flange onset at rest) on the curve at 468 km/h and straight at 505 km/h, 2 s at each
-   uniform step, and at 2 ms with FLANGE_STEP near the flange (the default), against 0.125 ms: over the impact (the first IMPACT_S after the start) the largest |ΣY| of any wheelset, the
-   largest excursion of any wheelset's lateral shift from the equilibrium, and the largest deviation
-   of any wheelset's lateral shift from the reference's, relative to that excursion; at the end (the
-   last 0.5 s) the largest wheelset amplitude (half peak-to-peak). Over the whole 2 s the lateral
-   shifts drift apart between any two steps (the impacts and the contact jumps make the transient
-   sensitive), so pointwise agreement is asked only over the impact. All on the samples every 2 ms
-   (what the studies' watchers see: a flange run's own samples at a fine step catch more of a
-   sub-millisecond force peak than any 2 ms sampling can).
+   uniform step, and at 2 ms with FLANGE_STEP near the flange (the default), against 0.125 ms, each
+   run on its own samples: over the impact (the first IMPACT_S after the start) the largest |ΣY| of
+   any wheelset, the largest excursion of any wheelset's lateral shift from the equilibrium, and the
+   largest deviation of any wheelset's lateral shift from the reference's (interpolated to its
+   samples), relative to that excursion; at the end (the last 0.5 s) the largest wheelset amplitude
+   (half peak-to-peak). Over the whole 2 s the lateral shifts drift apart between any two steps (the
+   impacts and the contact jumps make the transient sensitive), so pointwise agreement is asked only
+   over the impact.
 3. **The cycle a flange start settles on** (nonlinear.settled_cycle, what the nonlinear studies start
    their ramps and branches from) at 0.25 ms and at the default 2 ms (FLANGE_STEP near the flange):
-   from each settled state 2 s at 0.5 ms,
-   frequency and first-harmonic amplitude as in 1 — whether the attractor depends on the step of the
-   transient that led to it.
+   from each settled state SETTLED_FOLLOW_S at 0.5 ms, frequency and first-harmonic amplitude over
+   its last 2 s as in 1 — whether the attractor depends on the step of the transient that led to it —
+   and the amplitude settled_cycle returned against the attractor's (half peak-to-peak over the last
+   1 s): how far from the attractor its criterion of a steady cycle stops.
 
 Prints a table per case (deviation %, wall time per simulated second) and, with --json, the rows.
 """
@@ -51,6 +52,7 @@ CYCLE_RUNS = [(5e-4, 1e-10), (1e-3, nl.TOLERANCE), (2e-3, 1e-8), (2e-3, nl.TOLER
               (2.5e-3, nl.TOLERANCE), (3e-3, nl.TOLERANCE)]
 TRANSIENT_RUNS = [(1.25e-4, None), (2.5e-4, None), (5e-4, None), (1e-3, None), (2e-3, None), (2e-3, nl.FLANGE_STEP)]
 IMPACT_S = 0.3           # s: the flange impact of a flange start
+SETTLED_FOLLOW_S = 6.0   # s: the run at 0.5 ms from a settled state, whose last 2 s give its attractor
 
 
 def run(built, U_y, state, speed, step, tolerance, duration, flange_step=None):
@@ -103,8 +105,6 @@ def study(name: str) -> list[dict]:
     base = None
     for step, flange_step in TRANSIENT_RUNS:
         t, y, sum_y, wall, ok = run(built, r.U_y, start, speed, step, nl.TOLERANCE, 2.0, flange_step)
-        every = round(nl.STEP / step)                   # on the 2 ms grid, what a study's watcher sees
-        t, y, sum_y = t[::every], y[::every], sum_y[::every]
         impact = (t > 0.0) & (t < IMPACT_S)            # after the start (the push's own contact force)
         figures = {"sum_y_kN": np.abs(sum_y[impact]).max() / 1e3, "excursion_mm": np.abs(y[impact] - y0).max() * 1e3,
                    "end_amplitude_mm": np.ptp(y[t >= t[-1] - 0.5], axis=0).max() / 2e-3} if ok else {}
@@ -121,14 +121,17 @@ def study(name: str) -> list[dict]:
     for step in (2.5e-4, nl.STEP):
         start_from(built, (speed, r.U_y), q0.tolist())         # the runs above left their start in the system
         found = nl.settled_cycle(built, r.U_y, speed, step=step)
-        t, y, _, _, ok = run(built, r.U_y, found.state, speed, 5e-4, 1e-10, 2.0)
+        t, y, _, _, ok = run(built, r.U_y, found.state, speed, 5e-4, 1e-10, SETTLED_FOLLOW_S)
         settled[step] = harmonic(t, y[:, 0], 2.0)
         f, a = settled[step]
         f0, a0 = settled[2.5e-4]
         rows.append({"case": name, "what": "settled cycle" + ("" if step == 2.5e-4 else
-                                                              f" (near the flange {nl.FLANGE_STEP * 1e3:g} ms)"), "step_ms": step * 1e3, "tolerance": nl.TOLERANCE, "ok": ok,
+                                                              f" (near the flange {nl.FLANGE_STEP * 1e3:g} ms)"),
+                     "step_ms": step * 1e3, "tolerance": nl.TOLERANCE, "ok": ok,
                      "frequency_hz": f, "amplitude_mm": a * 1e3, "frequency_change_pct": 100 * (f / f0 - 1),
-                     "amplitude_change_pct": 100 * (a / a0 - 1), "wall_per_simulated_s": math.nan})
+                     "amplitude_change_pct": 100 * (a / a0 - 1), "settled_amplitude_mm": found.amplitude * 1e3,
+                     "attractor_amplitude_mm": np.ptp(y[t >= t[-1] - 1.0], axis=0).max() / 2e-3,
+                     "wall_per_simulated_s": math.nan})
     return rows
 
 
@@ -145,6 +148,9 @@ def main() -> None:
     for r in rows:
         if r["what"].startswith(("steady cycle", "settled cycle")):
             change = f"frequency {r['frequency_change_pct']:+.4f}, amplitude {r['amplitude_change_pct']:+.4f}"
+            if "settled_amplitude_mm" in r:
+                change += (f"; settled at {r['settled_amplitude_mm']:.4f} mm, attractor "
+                           f"{r['attractor_amplitude_mm']:.4f} mm")
         else:
             change = (f"impact: ΣY {r['sum_y_kN']:.1f} kN ({r['sum_y_kN_change_pct']:+.2f}), excursion "
                       f"{r['excursion_mm']:.3f} mm ({r['excursion_mm_change_pct']:+.2f}), deviation "

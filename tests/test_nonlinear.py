@@ -21,7 +21,7 @@ from tqdm import tqdm
 from stability.studies.cases import resolve_case
 from stability.numerics.critical import critical_speed, stability_at
 from stability.numerics.equilibrium import KMH, solve_equilibrium
-from stability.numerics.nonlinear import (RAMP_PER_PERIOD, Simulation, _death_speed, _estimate, _extrapolated, _Periods,
+from stability.numerics.nonlinear import (RAMP_PER_PERIOD, RESTART_MARGIN, Simulation, _death_speed, _estimate, _extrapolated, _Periods,
                                           default_ramp, nonlinear_critical_speed, run_periods)
 from vehicle.builder import build
 from vehicle.track import body_acceleration
@@ -231,6 +231,22 @@ def test_death_follows_the_square_root_law_of_the_ramp_rate(straight):
     c = (slow - fast) / (math.sqrt(rate) - math.sqrt(rate / 2))
     v_star = fast + c * math.sqrt(rate)
     assert quarter == pytest.approx(v_star - c * math.sqrt(rate / 4), rel=0.005)
+
+
+@pytest.mark.slow
+def test_the_reported_ramp_is_the_slowest_ramps_path_from_v_start(straight):
+    """The slower ramps start on the first one's path where it passed (1 + RESTART_MARGIN) × its death
+    speed: the reported ramp runs from v_start without a gap in time, at the first rate down to there
+    and at the slowest rate after it."""
+    _, result = straight
+    ramp, first = result.ramp, result.ramps[0]
+    assert abs(ramp[0].t0) < 1e-12 and all(abs(b.t0 - a.t1) < 1e-12 for a, b in zip(ramp, ramp[1:]))
+    rates = [p.speed_drop / (p.t1 - p.t0) * KMH for p in ramp]
+    switch = next(k for k, r in enumerate(rates) if r < 0.75 * first["ramp_kmh_per_s"])
+    assert all(r == pytest.approx(first["ramp_kmh_per_s"], rel=1e-6) for r in rates[:switch])
+    assert all(r == pytest.approx(result.ramp_rate * KMH, rel=1e-6) for r in rates[switch:])
+    restart = result.v_start * KMH - first["ramp_kmh_per_s"] * ramp[switch].t0
+    assert (1 + RESTART_MARGIN) * first["death_kmh"] <= restart < (1 + RESTART_MARGIN) * first["death_kmh"] + 1.0
 
 
 @pytest.mark.slow

@@ -18,8 +18,12 @@ the speed at which the limit cycle dies (True, VSD 51, 2013).
    amplitude (half peak-to-peak of the lateral shift over a period) falls below ``threshold``
    (default THRESHOLD, 0.1 mm), interpolated linearly in speed between the last period above and
    the first below; a ramp stops DEAD_PERIODS periods later. The ramp is run twice, at the rate r and
-   at r/2, from the same limit cycle. When the two agree within RAMP_AGREEMENT (0.5 %) the slower
-   one's speed is V_nl. When they do not, the cycle dies slowly, as it does where the branch of limit
+   at r/2, the slower one on the first one's path: from its state where it passed (1 + RESTART_MARGIN)
+   × its own death speed (the cycle there is still drawn strongly to the branch, so the slower ramp
+   forgets how it got there; measured on straight track, r = 4.89 km/h/s, restarted at 517 km/h
+   instead of v_start 571 km/h: the deaths at r/2 and r/4 move +0.021 % each, V_nl +0.07 %; 6 %:
+   +0.03 %; 3 %: −0.3 … −0.6 %; half the simulated time). When the two agree within RAMP_AGREEMENT
+   (0.5 %) the slower one's speed is V_nl. When they do not, the cycle dies slowly, as it does where the branch of limit
    cycles ends in a supercritical Hopf point: it decays at a rate ∝ (V_H − V), so the ramp passes
    ΔV ∝ √r below the end before the amplitude has fallen below the threshold, V(r) = V* − c·√r, and
    V_nl is the limit V* = (√2·V(r/2) − V(r))/(√2 − 1), checked by a third ramp at r/4, whose death
@@ -50,13 +54,14 @@ Integrator: Exudyn's implicit trapezoidal rule (``TrapezoidalIndex2``, no numeri
 fixed step (default 2 ms: ≥ 30 steps per period up to 16 Hz; V_nl moved 0.003 % at 1 ms),
 ``computeInitialAccelerations = False`` (the massless damper nodes make M singular; the
 accelerations of the start state are given). Each step's modified Newton iteration stops when the
-residual has fallen by TOLERANCE (1e-4; Exudyn's default 1e-8 takes 5.4 iterations a step against 2.3
-on a limit cycle: on the curve's cycle at 468 km/h the amplitude moves 0.001 % and the frequency
-0.0000 %, on straight track V_nl 0.0004 %; benchmarks/time_step.py measures it). Near the flange the
-step is FLANGE_STEP (0.25 ms; Simulation): a flange impact's lateral excursion needs it for 1 %
-(0.25 ms: within 0.5 % of 0.125 ms, 2 ms: 3.8–5.8 % off), while the cycle that a flange start settles
-on is the same at 2 ms within 0.2 %. The pre-step user function records the state at the start of
-each step; the wheel–rail forces come from the compiled kernel (wheelrail.kernel). Along the ramp the EN 14363 stability quantities are evaluated
+residual has fallen by TOLERANCE (1e-3; Exudyn's default 1e-8 takes 5.4 iterations a step against 1.6
+on a limit cycle: the cycles on the curve at 468 km/h and straight at 505 km/h move by ≤ 0.01 %, the
+flange impacts by ≤ 0.07 % of their excursion, V_nl on straight track 0.009 %; benchmarks/time_step.py
+measures it). Near the flange the step is FLANGE_STEP (0.25 ms; Simulation): a flange impact's lateral
+excursion needs it for 1 % (0.25 ms: within 0.5 % of 0.125 ms, 2 ms: 3.8–5.7 % off), while the
+attractor that a flange start settles on is the same at 2 ms within 0.05 %. The pre-step user
+function records the state at the start of each step (the wheel–rail records from the compiled
+kernel's last right-hand side, wheelrail.kernel). Along the ramp the EN 14363 stability quantities are evaluated
 (:mod:`stability.numerics.en14363`): the sliding 100 m rms of ΣY per wheelset and of the lateral acceleration
 of each bogie frame's centre, band-pass filtered at f0 ± 2 Hz (f0 the median hunting frequency of
 the ramp), and Y/Q of every wheel against Nadal's limit at the table's largest contact angle.
@@ -65,7 +70,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import exudyn as exu
 import numpy as np
@@ -92,7 +97,7 @@ STEP = 2e-3               # s: default time step
 FLANGE_STEP = 2.5e-4      # s: default time step near the flange (Simulation)
 FLANGE_ZONE = 5e-4        # m: "near the flange": within this of the flange-contact onset ...
 FLANGE_LOOKAHEAD = 10     # ... now, or where the lateral velocity takes it in this many steps
-TOLERANCE = 1e-4          # the Newton iteration's relative tolerance of an implicit step (Exudyn's relativeTolerance)
+TOLERANCE = 1e-3          # the Newton iteration's relative tolerance of an implicit step (Exudyn's relativeTolerance)
 MIN_STEP = 1e-5           # s: smallest time step
 RETRIES = 2               # a run whose implicit step fails is repeated at half the step, at most this often
 START_FACTOR = 1.15       # default v_start: this × the larger linear critical speed (local, describing)
@@ -104,6 +109,7 @@ SETTLE_MAX_S = 30.0       # s: simulated time allowed to reach a steady limit cy
 RAMP_PER_PERIOD = 0.005   # the default ramp lowers the speed by at most this fraction per hunting period
 DEAD_PERIODS = 3          # periods below threshold that end a ramp or a confirmation
 RAMP_AGREEMENT = 0.005    # the ramps at rate r and r/2 agree when their death speeds differ by at most this
+RESTART_MARGIN = 0.10     # the slower ramps start on the first one's path this far above its death speed
 TREND_PERIODS = 10        # a confirmation's verdict is the amplitude trend over its last this many periods ...
 DECAY_TREND = 0.002       # ... "decays" when it falls by more than this per period (or below the threshold)
 CONFIRM_FACTORS = (0.97, 1.03)
@@ -130,6 +136,7 @@ class Period:
     flange: list[bool]
     y_over_q: np.ndarray
     state: tuple = field(repr=False, default=None)
+    speed_drop: float = 0.0                                           # m/s: the speed at its start minus at its end
     sum_y_rms: list[float | None] = field(default_factory=list)      # N, EN 14363 ΣY rms at the period's end
     frame_acc_rms: list[float | None] = field(default_factory=list)  # m/s², EN 14363 ÿ+ rms at the period's end
 
@@ -158,8 +165,9 @@ class Confirmation:
 @dataclass
 class NonlinearCriticalSpeed:
     """Result of :func:`nonlinear_critical_speed` (speeds m/s, amplitudes m). ``settle``: the periods
-    at v_start; ``ramp``: the periods of the ramp; ``limits``: the EN 14363 limits (ΣY in N, ÿ+ in
-    m/s², Nadal's Y/Q)."""
+    at v_start; ``ramp``: the periods of the slowest ramp's path from v_start (the first ramp's down to
+    where the slowest started on it, then its own; ``ramp_rate`` its own rate); ``limits``: the EN
+    14363 limits (ΣY in N, ÿ+ in m/s², Nadal's Y/Q) along that path."""
 
     status: str
     speed: float | None
@@ -189,7 +197,7 @@ class NonlinearCriticalSpeed:
             "threshold_mm": self.threshold * 1e3,
             "start_amplitude_mm": self.settle[-1].amplitude * 1e3 if self.settle else None,
             "start_frequency_hz": self.settle[-1].frequency_hz if self.settle else None,
-            "max_speed_drop_per_period_pct": max_drop_per_period_pct(self.ramp, self.ramp_rate, self.threshold),
+            "max_speed_drop_per_period_pct": max_drop_per_period_pct(self.ramp, self.threshold),
             "ramps": self.ramps, "estimate": self.estimate,
             "confirmations": [c.to_dict() for c in self.confirmations],
             "limits": self.limits, "left_table": self.left_table, "warnings": self.warnings,
@@ -239,10 +247,10 @@ def bifurcation_type(v_nl_kmh: float | None, local_kmh: float | None) -> str | N
     return "subcritical" if v_nl_kmh < (1 - SUBCRITICAL_MARGIN) * local_kmh else "supercritical"
 
 
-def max_drop_per_period_pct(periods: list[Period], rate: float, threshold: float) -> float | None:
-    """The largest speed drop over one hunting period (%) of a ramp at ``rate`` (m/s²) while its cycle lived."""
+def max_drop_per_period_pct(periods: list[Period], threshold: float) -> float | None:
+    """The largest speed drop over one hunting period (%) of a ramp while its cycle lived."""
     live = [p for p in periods if p.amplitude >= threshold]
-    return max(100 * rate * (p.t1 - p.t0) / p.speed for p in live) if live else None
+    return max(100 * p.speed_drop / p.speed for p in live) if live else None
 
 
 def default_start(critical_kmh, limits_kmh) -> tuple[float, list[str]]:
@@ -493,7 +501,7 @@ class _Periods:
                   for k in range(y.shape[1])]
         t0, t1 = ss[0]["t"], ss[-1]["t"]
         p = Period(t0, t1, float(np.mean([s["V"] for s in ss])), 1.0 / max(t1 - t0, 1e-9), amplitudes, flange, yq,
-                   None if state is None else tuple(np.array(x) for x in state()))
+                   None if state is None else tuple(np.array(x) for x in state()), ss[0]["V"] - ss[-1]["V"])
         self.periods.append(p)
         self.reference = int(np.argmax(amplitudes))
         self.centre = float(y[:, self.reference].mean())
@@ -690,12 +698,16 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
         f_start = float(np.median([p.frequency_hz for p in settle[-SETTLE_PERIODS:]]))
         rate = default_ramp(v_start, v_end, f_start) if ramp is None else ramp
         rates = [rate, rate / 2] if check_ramp else [rate]
+        first = None      # the first ramp's (periods, samples): the later ones start on its path
         while rates:
             r = rates.pop(0)
-            bar.reset(total=(v_start - v_end) / r)
+            origin, head, head_samples, v0 = _restart(first, v_start, rate, threshold, settle[-1])
+            bar.reset(total=(v0 - v_end) / r)
             bar.set_description(f"nonlinear: ramp {r * KMH:.2f} km/h/s")
-            periods, samples, ok = run_periods(sim, settle[-1].state, lambda t, r=r: v_start - r * t,
-                                               (v_start - v_end) / r, lambda ps: _dead(ps, threshold))
+            periods, samples, ok = run_periods(sim, origin.state, lambda t, r=r, v0=v0: v0 - r * t,
+                                               (v0 - v_end) / r, lambda ps: _dead(ps, threshold))
+            periods, samples = head + _shifted(periods, origin.t1), head_samples + _shifted(samples, origin.t1)
+            first = first or (periods, samples)
             failed = _failure(sim, ok)
             if failed:
                 return result(*failed, periods, r, limits=_en14363(built, samples, periods, step, threshold))
@@ -710,7 +722,7 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
         if settle[-1].amplitude < NEAR_THRESHOLD * threshold:
             doubts.append(f"the start cycle ({settle[-1].amplitude * 1e3:.3f} mm) is within {NEAR_THRESHOLD:g} × the "
                           f"threshold {threshold * 1e3:g} mm")
-        drop = max_drop_per_period_pct(periods, r, threshold)
+        drop = max_drop_per_period_pct(periods, threshold)
         if drop is not None and drop > 100 * RAMP_PER_PERIOD * 1.0001:
             warnings.append(f"the ramp lowered the speed by up to {drop:.2f} % per hunting period (more than "
                             f"{100 * RAMP_PER_PERIOD:g} %): lower --ramp")
@@ -737,6 +749,31 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
                               confirmations, limits, estimate)
         return result("found", speed, f"the limit cycle dies at {speed * KMH:.1f} km/h ({estimate})", periods, r,
                       confirmations, limits, estimate)
+
+
+def _restart(first, v_start: float, rate: float, threshold: float, settled: Period):
+    """Where a ramp starts: the first from the settled cycle at v_start; a later one (a slower rate) on
+    the first ramp's path, from the end of its period at the lowest speed ≥ (1 + RESTART_MARGIN) × the
+    first ramp's death speed (module doc, 2), or at v_start when none lies below it. Returns (the
+    period whose end state it starts from, the first ramp's periods and samples up to there, its speed
+    there m/s)."""
+    if first is not None:
+        periods, samples = first
+        target = (1 + RESTART_MARGIN) * _death_speed(periods, threshold)
+        above = [p for p in periods if v_start - rate * p.t1 >= target]
+        if above:
+            origin = above[-1]
+            return (origin, periods[:periods.index(origin) + 1], [s for s in samples if s["t"] < origin.t1],
+                    v_start - rate * origin.t1)
+    return replace(settled, t0=0.0, t1=0.0), [], [], v_start
+
+
+def _shifted(items: list, dt: float) -> list:
+    """Periods or samples of a run moved in time by ``dt`` s (a ramp that starts on another's path)."""
+    if dt == 0.0:
+        return items
+    return [replace(p, t0=p.t0 + dt, t1=p.t1 + dt) if isinstance(p, Period) else {**p, "t": p["t"] + dt}
+            for p in items]
 
 
 def _extrapolated(ramps: list[dict], v_start: float) -> float | None:
