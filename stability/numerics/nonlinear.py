@@ -86,7 +86,7 @@ from stability.numerics.vehicle_limits import stability_limits
 __all__ = ["NonlinearCriticalSpeed", "Period", "Confirmation", "Simulation", "nonlinear_critical_speed",
            "default_start", "default_ramp", "bifurcation_type", "run_periods", "settled_cycle", "STATUSES",
            "THRESHOLD", "STEP", "START_FACTOR", "wheelset_ahead",
-           "RAMP_PER_PERIOD", "RETRIES", "FLANGE_STEP", "FLANGE_ZONE", "TOLERANCE"]
+           "RAMP_PER_PERIOD", "RESTART_MARGIN", "RETRIES", "FLANGE_STEP", "FLANGE_ZONE", "TOLERANCE"]
 
 STATUSES = ("found", "inconclusive", "unconfirmed", "no_limit_cycle", "not_settled", "survives_to_v_end", "left_table",
             "integration_failed")
