@@ -33,6 +33,8 @@ class _AeroForce:
         self.follow_attitude = follow_attitude
         self._steady_key = None  # (V, U_y) of the cached steady loads
         self._steady = None
+        self._unit_beta = None   # β of the cached steady loads per ½ρA|V+U|² (a calm ramp keeps β = 0)
+        self._unit = None
         # the steady loads (attitude = the track frame) are linear in the table's coefficients c(β):
         # ½ρA·|V+U|²·P·c, P = the global turn · the shift to the CG (M + r × F) · the body-axis signs
         r = np.asarray(ref_offset, dtype=float)
@@ -55,8 +57,10 @@ class _AeroForce:
         else:
             if self._steady_key != (V, U_y):    # a speed ramp changes V at every step
                 beta, speed2 = relative_wind(V, U_y)
+                if beta != self._unit_beta:       # the table's interpolation, only when β moves
+                    self._unit, self._unit_beta = (self._steady_map @ self.table.at(beta)).tolist(), beta
                 scale = 0.5 * self.table.rho * speed2 * self.table.area
-                self._steady = (scale * (self._steady_map @ self.table.at(beta))).tolist()
+                self._steady = [scale * u for u in self._unit]
                 self._steady_key = (V, U_y)
             loads = self._steady
         # force; G(θ)ᵀ·moment with exudyn's RotXYZ2G, in float arithmetic (called at every solver step)

@@ -316,7 +316,7 @@ def test_static_solution_equals_compliance_times_cg_loads(table, reference_yaw):
 @pytest.mark.parametrize("follow_attitude", [False, True])
 def test_element_reads_speed_and_wind_at_every_solve(table, follow_attitude):
     SC, mbs, node, ss = build(table, STIFF, follow_attitude=follow_attitude)
-    for V, U_y in ((V300, -U_PAPER), (200 / 3.6, 5.4), (200 / 3.6, 0.0)):
+    for V, U_y in ((V300, -U_PAPER), (200 / 3.6, 5.4), (200 / 3.6, 0.0), (250 / 3.6, 0.0)):   # β = 0 twice
         mbs.variables["V"], mbs.variables["U_y"] = V, U_y
         mbs.SolveStatic(ss, updateInitialValues=True)
         expected = shift_moment_point(aero_loads(table, V, U_y), REF_OFFSET) / STIFF
