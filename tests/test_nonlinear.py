@@ -21,8 +21,8 @@ from tqdm import tqdm
 from stability.studies.cases import resolve_case
 from stability.numerics.critical import critical_speed, stability_at
 from stability.numerics.equilibrium import KMH, solve_equilibrium
-from stability.numerics.nonlinear import (RAMP_PER_PERIOD, RESTART_MARGIN, Simulation, _death_speed, _estimate, _extrapolated, _Periods,
-                                          default_ramp, nonlinear_critical_speed, run_periods)
+from stability.numerics.nonlinear import (RAMP_PER_PERIOD, RESTART_MARGIN, Simulation, _death_speed, _estimate,
+                                          _extrapolated, _Periods, default_ramp, nonlinear_critical_speed, run_periods)
 from vehicle.builder import build
 from vehicle.track import body_acceleration
 

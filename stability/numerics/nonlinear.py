@@ -23,8 +23,8 @@ the speed at which the limit cycle dies (True, VSD 51, 2013).
    forgets how it got there; measured on straight track, r = 4.89 km/h/s, restarted at 517 km/h
    instead of v_start 571 km/h: the deaths at r/2 and r/4 move +0.021 % each, V_nl +0.07 %; 6 %:
    +0.03 %; 3 %: −0.3 … −0.6 %; half the simulated time). When the two agree within RAMP_AGREEMENT
-   (0.5 %) the slower one's speed is V_nl. When they do not, the cycle dies slowly, as it does where the branch of limit
-   cycles ends in a supercritical Hopf point: it decays at a rate ∝ (V_H − V), so the ramp passes
+   (0.5 %) the slower one's speed is V_nl. When they do not, the cycle dies slowly, as it does where
+   the branch of limit cycles ends in a supercritical Hopf point: it decays at a rate ∝ (V_H − V), so the ramp passes
    ΔV ∝ √r below the end before the amplitude has fallen below the threshold, V(r) = V* − c·√r, and
    V_nl is the limit V* = (√2·V(r/2) − V(r))/(√2 − 1), checked by a third ramp at r/4, whose death
    must lie within RAMP_AGREEMENT of the law's V* − c·√(r/4) (measured on straight track: V(r),
@@ -338,8 +338,8 @@ class Simulation:
     def run(self, state, speed_of, duration: float, watch) -> bool:
         """Integrate from ``state`` (q, v, a) for up to ``duration`` s with the speed ``speed_of(t)``
         (m/s, t from the start of this run); ``watch(sample, state)`` gets the sample (dict) and a
-        function ``state()`` of the state (q, q_t, q_tt arrays) at every ``step`` and returns False to stop. Near the flange the run
-        takes ``flange_step`` (the class doc). Returns False when the solver failed (self.error says
+        function ``state()`` of the state (q, q_t, q_tt arrays) at every ``step`` and returns False to
+        stop. Near the flange the run takes ``flange_step`` (the class doc). Returns False when the solver failed (self.error says
         why)."""
         self.built.set_operating_point(speed_of(0.0), self.U_y)
         self._place_rails()
