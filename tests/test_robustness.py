@@ -1,7 +1,8 @@
-"""Robustness of the describing-mode critical speed (default vehicle, R 6000 m, cant 0.06 m, the
-three wind conditions) to settings that should not matter: the scan step, the virtual penetration δ0
-of the quasi-elastic table and the describing function's quadrature. benchmarks/robustness.py prints
-the whole table, local mode included."""
+"""Robustness of the critical speed (default vehicle, R 6000 m, cant 0.06 m, the three wind
+conditions) to settings that should not matter: the scan step and the virtual penetration δ0 of the
+quasi-elastic table (the default, local linearization), the describing function's quadrature (the
+describing linearization, the only one that uses it). benchmarks/robustness.py prints the whole
+table."""
 import pytest
 
 import wheelrail.describing as describing
@@ -29,6 +30,11 @@ def reference():
 
 
 @pytest.fixture(scope="module")
+def describing_reference():
+    return {w: vcr(w, step_kmh=20.0, contact_linearization="describing") for w in WINDS}
+
+
+@pytest.fixture(scope="module")
 def approach():
     spec = load_model("paper_vehicle").spec
     c = spec.contact
@@ -44,25 +50,19 @@ def test_scan_step_does_not_move_the_critical_speed(reference, wind, step):
 
 
 @pytest.mark.parametrize("wind", WINDS)
-def test_doubling_the_quadrature_does_not_move_the_critical_speed(reference, wind, monkeypatch):
+def test_doubling_the_quadrature_does_not_move_the_critical_speed(describing_reference, wind, monkeypatch):
     monkeypatch.setattr(describing, "PIECES", 2 * describing.PIECES)
     monkeypatch.setattr(describing, "POINTS", 2 * describing.POINTS)
-    assert vcr(wind, step_kmh=20.0) == pytest.approx(reference[wind], rel=5e-4)
+    assert vcr(wind, step_kmh=20.0, contact_linearization="describing") == pytest.approx(describing_reference[wind],
+                                                                                       rel=5e-4)
 
 
 @pytest.mark.parametrize("wind, factor", [
-    pytest.param("none", 0.5, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured +1.10 % (410.09 against 405.62 km/h): refined on the scan's branch (max Re λ −0.020 1/s at "
-        "409.2, +0.033 at 411.7 km/h). It passed at +0.32 % before the search started each speed from the "
-        "nearest equilibrium below: the refinement then walked down from the equilibrium limit at 555 km/h, "
-        "found no equilibrium at 531 km/h, and the unrefined interpolation 406.92 km/h was reported"))),
-    pytest.param("outer", 0.5),
+    pytest.param("none", 0.5), pytest.param("outer", 0.5),
     pytest.param("inner", 0.5, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured +2.5 %: the weak window 469–482 km/h (max Re λ +0.10 1/s) peaks at −0.03 1/s with δ0/2, "
-        "so the onset moves to the next crossing at 480 km/h"))),
-    pytest.param("none", 2.0, marks=pytest.mark.xfail(strict=True, reason=(
-        "measured −1.30 %: doubling δ0 shifts every wheelset's curving equilibrium by 0.1 mm (the tread "
-        "jump's bridge), and with it the trailing wheelsets' describing conicity by 1.7 %"))),
-    pytest.param("outer", 2.0), pytest.param("inner", 2.0)])
+        "measured −39.5 % (315.7 against 521.7 km/h): with δ0/2 a 9.4 Hz mode is unstable from 315.7 to "
+        "384.2 km/h (max Re λ up to ≈ 2 1/s), beginning at a jump of the spectrum at 314 km/h (the curving "
+        "equilibrium crossing a kink of the contact geometry); δ0 is a model parameter (README)"))),
+    pytest.param("none", 2.0), pytest.param("outer", 2.0), pytest.param("inner", 2.0)])
 def test_virtual_penetration_moves_the_critical_speed_by_at_most_1_percent(reference, approach, wind, factor):
     assert vcr(wind, step_kmh=20.0, contact_approach=factor * approach) == pytest.approx(reference[wind], rel=0.01)
