@@ -160,6 +160,13 @@ def test_element_jacobian_equals_finite_differences(options, track, state):
         assert np.abs(K).max() > 1e8 and np.abs(D).max() > 1e4  # the contact really is in the Jacobian
 
 
+def _zero_rows(values, k: int) -> np.ndarray:
+    """A copy of the wheel–rail set's forces or Jacobian with wheelset k's six rows zero."""
+    out = np.array(values)
+    out[6 * k:6 * k + 6] = 0.0
+    return out
+
+
 @pytest.mark.parametrize("options, track", CASES)
 def test_linearized_rig_carries_the_element_jacobian_at_the_equilibrium(options, track, monkeypatch):
     """In the whole rig, linearize(built) with the element minus linearize(built) with the element
@@ -169,11 +176,14 @@ def test_linearized_rig_carries_the_element_jacobian_at_the_equilibrium(options,
     model, built = rig(key(options), track, 300 / KMH)
     with_element = linearize(built)
     labels = with_element.labels
-    for name, element in built.wheel_rail.items():
+    wheelsets = built.wheel_rail_set
+    forces, jacobians = wheelsets.generalized_forces, wheelsets.exudyn_jacobian
+    for k, (name, element) in enumerate(built.wheel_rail.items()):
         q, q_t = built.node_coordinates(name)
-        with monkeypatch.context() as m:
-            m.setattr(element, "generalized_forces", lambda q_, q_t_: np.zeros(6))
-            m.setattr(element, "exudyn_jacobian", lambda q_, q_t_, f_q, f_v: np.zeros((6, 6)))
+        with monkeypatch.context() as m:    # the element's rows of the set's forces and Jacobian zero
+            m.setattr(wheelsets, "generalized_forces", lambda q_, q_t_: _zero_rows(forces(q_, q_t_), k))
+            m.setattr(wheelsets, "exudyn_jacobian",
+                      lambda q_, q_t_, f_q, f_v: _zero_rows(jacobians(q_, q_t_, f_q, f_v), k))
             without = linearize(built)
         rows = [labels.index(f"{name}.{c}") for c in ("y", "z", "roll", "yaw")]
         local = [1, 2, 3, 5]  # the same coordinates in the node (x, y, z, rx, ry, rz)

@@ -2,7 +2,7 @@
 written; a reader that stops early (``| head``) and a model script that prints or calls sys.exit
 change neither the exit code's meaning nor the JSON.
 
-The signals are sent from inside the wheel–rail element's Jacobian (its N-th call), where Exudyn
+The signals are sent from inside the wheel–rail Jacobian (WheelRailSet's, its N-th call), where Exudyn
 turns the KeyboardInterrupt into its own error: the case that used to be recorded as a failed case
 of a study (which then went on and exited 0)."""
 import signal
@@ -17,17 +17,17 @@ ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ["sweep", "single_wheelset", "--radius", "inf", "--cant", "0", "--set", "kpsi=1e6",
          "--param", "ky=0.5e6,1e6,2e6,4e6", "--v-min", "100", "--v-max", "300", "--step", "50", "--no-progress"]
 
-# runs railhunt with the element's Jacobian sending SIGNAL to the process at its CALL-th call
+# runs railhunt with the wheel–rail Jacobian sending SIGNAL to the process at its CALL-th call
 KILLER = """
 import os, signal, sys
-from wheelrail.element import WheelRailElement
-jacobian, calls = WheelRailElement.exudyn_jacobian, [0]
+from wheelrail.wheelset_set import WheelRailSet
+jacobian, calls = WheelRailSet.exudyn_jacobian, [0]
 def exudyn_jacobian(self, *a):
     calls[0] += 1
     if calls[0] == {call}:
         os.kill(os.getpid(), signal.{signal})
     return jacobian(self, *a)
-WheelRailElement.exudyn_jacobian = exudyn_jacobian
+WheelRailSet.exudyn_jacobian = exudyn_jacobian
 from stability.app.cli import main
 sys.exit(main(sys.argv[1:]))
 """

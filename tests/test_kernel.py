@@ -1,6 +1,7 @@
 """The compiled wheel–rail kernel (wheelrail.kernel, through wheelrail.wheelset_set.WheelRailSet) against
-the Python kernel it compiles (WheelRailElement.generalized_forces, wheel_loads, lateral_shift): the
-same forces in every branch — profiles with Kalker and SHE, the cone, linear creep with and without
+the Python kernel it compiles (WheelRailElement.generalized_forces, wheel_loads, lateral_shift; its
+Jacobian WheelRailElement.exudyn_jacobian for the factors (fq, fv) = (1, 0), (0, 1) and a mix): the
+same forces and Jacobians in every branch — profiles with Kalker and SHE, the cone, linear creep with and without
 saturation, the textbook term set, the rails offset by an irregularity, one wheel unloaded, y beyond the
 table, saturated creep (β > 3) — at random states about the equilibrium.
 
@@ -8,7 +9,9 @@ Tolerance: both evaluate the same operations on the same splines; they differ by
 dot of the spline piece vs the kernel's sum; the libm of numba). The moment rows are differences of
 terms ~100× larger than themselves (arm × load), and the normal loads come from a penetration that is
 the difference of mm-size heights, so the rounding of ~1e-16 grows to ~1e-11 of an entry; 1e-9 of the
-element's largest force catches any changed term (each is ≥ 1e-6 of it in these states).
+element's largest force catches any changed term (each is ≥ 1e-6 of it in these states). The Jacobians
+likewise to 1e-9 of the largest entry of a wheelset's block, for each pair of factors (∂f/∂q̇ is ~1e4×
+smaller than ∂f/∂q).
 """
 from __future__ import annotations
 
@@ -73,7 +76,26 @@ def assert_same(built, q, q_t):
     outwards = np.where(Q > 0, Y * [-1.0, 1.0] / np.where(Q > 0, Q, 1.0), 0.0)     # Y/Q of each wheel
     assert np.all(np.abs(records[:, LOADS.index("sum_y")] - Y.sum(axis=1)) <= TOLERANCE * scale)
     np.testing.assert_allclose(records[:, LOADS.index("y_over_q_left"):][:, :2], outwards, rtol=1e-9, atol=1e-12)
+    assert_same_jacobian(built, q, q_t)
     return forces
+
+
+FACTORS = ((1.0, 0.0), (0.0, 1.0), (-0.3, 2e-3))     # (factor_q, factor_v) of exudyn_jacobian
+
+
+def assert_same_jacobian(built, q, q_t):
+    """The set's compiled Jacobian = each element's Python exudyn_jacobian, block by block."""
+    elements = list(built.wheel_rail.values())
+    for fq, fv in FACTORS:
+        J = built.wheel_rail_set.exudyn_jacobian(q, q_t, fq, fv)
+        for k, e in enumerate(elements):
+            block = slice(6 * k, 6 * k + 6)
+            reference = e.exudyn_jacobian(q[block].tolist(), q_t[block].tolist(), fq, fv)
+            scale = np.abs(reference).max()
+            assert scale > 0.0
+            assert np.abs(J[block, block] - reference).max() <= TOLERANCE * scale, (fq, fv, k)
+            J[block, block] = 0.0
+        assert not J.any()        # block-diagonal
 
 
 OPTIONS = [pytest.param((), id="profiles-kalker-she"),

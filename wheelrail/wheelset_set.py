@@ -2,7 +2,7 @@
 nodes: one Python callback per right-hand side for the whole vehicle, evaluated by the compiled
 kernel (wheelrail.kernel) whenever every element uses its own contact splines, by each element's
 Python kernel otherwise (inside a linearization's quasi-linear contact functions). The Jacobian is
-block-diagonal: each element's analytic one (WheelRailElement.exudyn_jacobian).
+block-diagonal: each element's analytic one (WheelRailElement.exudyn_jacobian), compiled likewise.
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 from exudyn.itemInterface import ObjectGenericODE2
 
 from .element import WheelRailElement
-from .kernel import LOADS, PARAMS, wheelset_forces
+from .kernel import LOADS, PARAMS, wheelset_forces, wheelset_jacobians
 
 __all__ = ["WheelRailSet", "add_wheel_rail_set"]
 
@@ -41,6 +41,15 @@ class WheelRailSet:
         self._rails = None       # the rails' offsets that _params holds
         self.evaluations = 0     # compiled kernel evaluations so far (what ``latest`` reports is the last one's)
 
+    def _current_params(self) -> np.ndarray:
+        """The kernel's PARAMS rows with the rails' offsets and gauges as they stand."""
+        rails = [(*e.rail, e.gauge) for e in self.elements]
+        if rails != self._rails:
+            self._params[:, _RAIL:_RAIL + 3] = [r[:3] for r in rails]
+            self._params[:, _GAUGE] = [r[3] for r in rails]
+            self._rails = rails
+        return self._params
+
     @property
     def compiled(self) -> bool:
         """True when the compiled kernel applies: every element on its own contact splines (no element
@@ -50,14 +59,10 @@ class WheelRailSet:
     def _evaluate(self, q, q_t) -> None:
         """The compiled kernel into _forces and _loads, with the speed and the rails' offsets as they
         stand; an element's ``out_of_range`` set as its Python kernel sets it."""
-        rails = [(*e.rail, e.gauge) for e in self.elements]
         self.evaluations += 1
-        if rails != self._rails:
-            self._params[:, _RAIL:_RAIL + 3] = [r[:3] for r in rails]
-            self._params[:, _GAUGE] = [r[3] for r in rails]
-            self._rails = rails
         if wheelset_forces(self._variables["V"], np.asarray(q, dtype=float), np.asarray(q_t, dtype=float),
-                           self._params, self._flags, self._x, self._c, self._tables, self._forces, self._loads):
+                           self._current_params(), self._flags, self._x, self._c, self._tables, self._forces,
+                           self._loads):
             for e, y in zip(self.elements, self._loads[:, _Y]):
                 margin = 0.5 * abs(e.gauge)
                 if not e.y_range[0] + margin <= y <= e.y_range[1] - margin:
@@ -86,9 +91,16 @@ class WheelRailSet:
         return self._loads.tolist()
 
     def exudyn_jacobian(self, q, q_t, factor_q: float, factor_v: float) -> np.ndarray:
-        """(6·n, 6·n) block-diagonal: each element's WheelRailElement.exudyn_jacobian."""
+        """(6·n, 6·n) block-diagonal: each element's WheelRailElement.exudyn_jacobian — compiled
+        (kernel.wheelset_jacobians) when ``compiled``, which leaves the forces, ``latest`` and
+        ``out_of_range`` to the right-hand sides."""
         n = len(self.elements)
         J = np.zeros((6 * n, 6 * n))
+        if self.compiled:
+            wheelset_jacobians(self._variables["V"], np.asarray(q, dtype=float), np.asarray(q_t, dtype=float),
+                               self._current_params(), self._flags, self._x, self._c, self._tables, -factor_q,
+                               -factor_v, J)
+            return J
         for k, e in enumerate(self.elements):
             J[6 * k:6 * k + 6, 6 * k:6 * k + 6] = e.exudyn_jacobian(q[6 * k:6 * k + 6], q_t[6 * k:6 * k + 6],
                                                                     factor_q, factor_v)
