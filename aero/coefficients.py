@@ -125,8 +125,9 @@ class AeroTable:
         """Tabulated coefficients, shape (n, 6), columns in COEFFICIENTS order."""
         return np.column_stack([getattr(self, name) for name in COEFFICIENTS])
 
-    def at(self, beta) -> np.ndarray:
-        """The six coefficients (C_D, C_S, C_L, C_Mx, C_My, C_Mz) at signed β (rad).
+    def at(self, beta, nu: int = 0) -> np.ndarray:
+        """The six coefficients (C_D, C_S, C_L, C_Mx, C_My, C_Mz) at signed β (rad); nu = 1: their
+        slopes d/dβ (1/rad).
 
         Scalar β gives shape (6,), an array of shape s gives s + (6,). |β| beyond the table raises.
         """
@@ -137,7 +138,7 @@ class AeroTable:
                 raise ValueError(f"beta = {beta!r}: must be finite")
             raise ValueError(f"|beta| = {largest!r} rad is outside the table "
                              f"[0, {self.beta_max!r}] rad ({np.degrees(self.beta_max):g} deg)")
-        return self._interp(b)
+        return self._interp(b, nu)
 
 
 def _array(name: str, values) -> np.ndarray:

@@ -347,6 +347,37 @@ def test_steady_element_equals_exudyn_dead_loads(table):
     np.testing.assert_allclose(q, mbs.systemData.GetODE2Coordinates(), rtol=1e-9, atol=1e-14)
 
 
+@pytest.mark.parametrize("follow_attitude", [False, True])
+def test_element_jacobian_equals_central_differences(table, follow_attitude):
+    """The element's analytic Jacobian (its jacobianUserFunction, as Exudyn's ComputeJacobianODE2RHS
+    returns it) = central differences of Exudyn's right-hand side at an attitude off the track frame
+    (no springs: the rigid body adds nothing at rest), to 1e-8 of its largest entry (the differences'
+    rounding is ~1e-10 of it; the slope of β in the loads is ~1e-2 of it); ∂/∂q̇ = 0."""
+    SC, mbs, node, ss = build(table, np.zeros(6), reference_yaw=0.2, follow_attitude=follow_attitude)
+    ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
+    solver = exu.MainSolverImplicitSecondOrder()
+    solver.InitializeSolver(mbs, ss)
+    q = np.array(mbs.systemData.GetODE2Coordinates()) + [1e-3, -2e-3, 3e-3, 0.03, -0.02, 0.05]
+
+    def rhs(x):
+        mbs.systemData.SetODE2Coordinates(x, exu.ConfigurationType.Current)
+        solver.ComputeODE2RHS(mbs)
+        return np.array(solver.GetSystemResidual())[:6]
+
+    def jacobian(factor_q, factor_v):
+        rhs(q)
+        solver.ComputeJacobianODE2RHS(mbs, factor_q, factor_v, 0.0)
+        return np.array(solver.GetSystemJacobian())[:6, :6]
+
+    h = 1e-6
+    numeric = np.column_stack([(rhs(q + h * e) - rhs(q - h * e)) / (2 * h) for e in np.eye(6)])
+    J = jacobian(1.0, 0.0)
+    assert np.abs(J - numeric).max() <= 1e-8 * np.abs(numeric).max()
+    assert np.abs(jacobian(0.0, 1.0)).max() < 1e-8 * np.abs(numeric).max()
+    if follow_attitude:
+        assert np.abs(J[:3, 3:]).min() > 1e2        # the loads follow every angle
+
+
 def aero_stiffness(table, follow_attitude):
     """Stiffness contribution of the aero element: K(with) - K(without), 6x6."""
     K = []
