@@ -74,11 +74,12 @@ class VehicleSystem:
         self._y_hi = np.array([e.y_range[1] for e in self._elements])
         self._mm = np.ix_(self.free[self.m], self.free[self.m])
         self.set_speed(mbs.variables.get("V", 1.0))
-        # the massless rows' damping, constant (linear dampers): ∂f_d/∂q̇_d and ∂f_m/∂q̇_d
+        # the massless rows' damping, constant (linear dampers): q̇_d = −D_dd⁻¹·f_d, and f_m gains D_md·q̇_d
         self._set(self.state_of(self._q[self.free], self._v[self.free]), None)
         D = self._jacobians()[1]
-        self._D_dd = D[np.ix_(self.d, self.d)]
+        self._velocity_d = -np.linalg.inv(D[np.ix_(self.d, self.d)])
         self._D_md = D[np.ix_(self.m, self.d)]
+        self._last = None     # (x, V, q̇_d, M_mm) of the last right-hand side
 
     # --- the configuration ------------------------------------------------------------------------
     def set_speed(self, V: float) -> None:
@@ -139,7 +140,7 @@ class VehicleSystem:
         self._check_table(x)
         self._set(x, None)
         f = self._residual()
-        v_d = -np.linalg.solve(self._D_dd, f[self.d])
+        v_d = self._velocity_d @ f[self.d]
         return f[self.m] + self._D_md @ v_d, v_d
 
     def mass_matrix(self) -> np.ndarray:
@@ -149,9 +150,12 @@ class VehicleSystem:
         return M[self._mm]
 
     def rhs(self, x: np.ndarray, V: float) -> np.ndarray:
-        f_m, v_d = self._forces(np.asarray(x, dtype=float), V)
+        x = np.asarray(x, dtype=float)
+        f_m, v_d = self._forces(x, V)
+        M = self.mass_matrix()
+        self._last = (x.copy(), V, v_d, M)
         nm = self.m.size
-        return np.concatenate([x[nm:2 * nm], np.linalg.solve(self.mass_matrix(), f_m), v_d])
+        return np.concatenate([x[nm:2 * nm], np.linalg.solve(M, f_m), v_d])
 
     def _jacobians(self) -> tuple[np.ndarray, np.ndarray]:
         """(∂f/∂q, ∂f/∂q̇) over the free coordinates at the configuration set."""
@@ -163,12 +167,21 @@ class VehicleSystem:
         return out[0], out[1]
 
     def jacobian(self, x: np.ndarray, V: float) -> np.ndarray:
+        """∂F/∂x at x and V; the massless nodes' velocities and M_mm those of the last right-hand side
+        when it was at the same x and V (the orbit code asks for the Jacobian where it has just
+        evaluated F)."""
         x = np.asarray(x, dtype=float)
-        _, v_d = self._forces(x, V)
+        last = self._last
+        if last is not None and last[1] == V and np.array_equal(last[0], x):
+            self.set_speed(V)
+            _, _, v_d, M_mm = last
+        else:
+            _, v_d = self._forces(x, V)
+            M_mm = self.mass_matrix()
         self._set(x, v_d)
         K, D = self._jacobians()
         M = np.zeros((self.free.size, self.free.size))
-        M[np.ix_(self.m, self.m)] = self.mass_matrix()
+        M[np.ix_(self.m, self.m)] = M_mm
         return state_matrix(M, -D, -K, self.d)
 
     # --- what a branch reports --------------------------------------------------------------------
