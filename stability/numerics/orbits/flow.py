@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg import lapack
 from threadpoolctl import threadpool_limits
 
 from stability.numerics.orbits.system import System
@@ -114,7 +115,7 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
                                     f"Newton iterations (step {h:.3g}): a smaller step is needed")
                 J0 = jac(x)
                 lu, fresh = scipy.linalg.lu_factor(eye - h / 2 * J0), True
-            x1 = x1 - scipy.linalg.lu_solve(lu, G)
+            x1 = x1 - _lu_solve(lu, G)
         else:
             raise FlowError(f"the trapezoidal step at t = {k * h:.6g} did not converge (step {h:.3g})")
         if sensitivities:
@@ -123,7 +124,7 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
             B = eye + h / 2 * J0
             FV1 = rhs_speed(x1)
             rhs_columns = np.column_stack([B @ Phi, B @ s + (F0 + F1) / (2 * steps), B @ p + h / 2 * (FV0 + FV1)])
-            solved = scipy.linalg.lu_solve(lu1, rhs_columns)
+            solved = _lu_solve(lu1, rhs_columns)
             Phi, s, p = solved[:, :n], solved[:, n], solved[:, n + 1]
             J0, lu, FV0, fresh = J1, lu1, FV1, True
         elif it > 3:          # plain integration: renew the Newton matrix when it converges slowly
@@ -135,3 +136,12 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
         out[k + 1] = x
     return Flow(out, Phi if sensitivities else None, s if sensitivities else None, p if sensitivities else None,
                 f_start)
+
+
+def _lu_solve(lu, b: np.ndarray) -> np.ndarray:
+    """scipy.linalg.lu_solve(lu, b) without its checks and wrapping (LAPACK's getrs: ~3 µs of its
+    ~16 µs for one vector at n = 68; a Newton step solves several)."""
+    x, info = lapack.dgetrs(*lu, b)
+    if info != 0:
+        raise ValueError(f"LAPACK getrs: argument {-info} is invalid")
+    return x
