@@ -27,7 +27,8 @@ from vehicle.builder import BuiltVehicle
 from stability.numerics.equilibrium import NEWTON_TOLERANCE, static_settings
 
 __all__ = ["MIN_FREQUENCY_HZ", "MAX_FREQUENCY_HZ", "LinearSystem", "ContactLinearization",
-           "contact_linearization", "linearized_contact", "Eigen", "candidate_modes", "linearize", "eigen", "state_matrix"]
+           "contact_linearization", "linearized_contact", "Eigen", "candidate_modes", "linearize", "eigen", "state_matrix",
+           "ordered_state_matrix"]
 
 # Rules that decide which eigenvalues can be the hunting mode (documented in README "Method").
 MIN_FREQUENCY_HZ = 0.05   # below: non-oscillatory (real) modes
@@ -197,16 +198,22 @@ def state_matrix(M: np.ndarray, D: np.ndarray, K: np.ndarray, d) -> np.ndarray:
     massless = np.zeros(len(M), dtype=bool)
     massless[d] = True
     m = np.flatnonzero(~massless)
-    nm, nd = m.size, d.size
     order = np.concatenate([m, d])
-    K, D = K[np.ix_(order, order)], D[np.ix_(order, order)]   # (m, d) blocks
+    return ordered_state_matrix(M[np.ix_(m, m)], D[np.ix_(order, order)], K[np.ix_(order, order)])
+
+
+def ordered_state_matrix(M_mm: np.ndarray, D: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """state_matrix of D and K in the order (m, d) — the coordinates with mass first — and the mass
+    matrix M_mm of those with mass."""
+    nm = len(M_mm)
+    nd = len(D) - nm
     # q̇_d = Q·(q_m, q̇_m, q_d) from the massless rows
     Q = -np.linalg.solve(D[nm:, nm:], np.hstack([K[nm:, :nm], D[nm:, :nm], K[nm:, nm:]]))
     # q̈_m = −M_mm⁻¹ (K_mm q_m + D_mm q̇_m + K_md q_d + D_md q̇_d)
     forces = np.hstack([K[:nm, :nm], D[:nm, :nm], K[:nm, nm:]]) + D[:nm, nm:] @ Q
     S = np.zeros((2 * nm + nd, 2 * nm + nd))
     S[:nm, nm:2 * nm] = np.eye(nm)
-    S[nm:2 * nm] = -np.linalg.solve(M[np.ix_(m, m)], forces)
+    S[nm:2 * nm] = -np.linalg.solve(M_mm, forces)
     S[2 * nm:] = Q
     return S
 

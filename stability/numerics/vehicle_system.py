@@ -6,10 +6,10 @@ State x = (q_m, q̇_m, q_d): the free coordinates with mass (m, rad), their velo
 massless damper nodes' coordinates (their velocities are not states). F is evaluated by Exudyn's
 own residual, M(q) q̈ = f(q, q̇) (``MainSolverImplicitSecondOrder.ComputeODE2RHS`` on the current
 configuration; the constrained coordinates stay at the values the system holds). The massless rows
-f_d = 0 are linear in q̇_d (linear dampers): q̇_d = −D_dd⁻¹ f_d(q, q̇_m, 0), with D = ∂f/∂q̇ constant in
-those rows, and f_m then takes its D_md q̇_d. The Jacobian comes from Exudyn's
-``ComputeJacobianODE2RHS`` (∂f/∂q, ∂f/∂q̇; the wheel–rail element's own analytic Jacobian) through
-stability.numerics.linear.state_matrix, the same reduction as the eigenvalues; the variation of M(q)
+f_d = 0 are linear in q̇_d (linear dampers): q̇_d = D_dd⁻¹ f_d(q, q̇_m, 0), with the damping matrix
+D = −∂f/∂q̇ constant in those rows, and f_m then takes its −D_md q̇_d. The Jacobian comes from Exudyn's
+``ComputeJacobianODE2RHS`` (K = −∂f/∂q, D = −∂f/∂q̇; the elements' own analytic Jacobians) through
+stability.numerics.linear.ordered_state_matrix, the same reduction as the eigenvalues; the variation of M(q)
 with the small rotation angles times q̈ is left out (below 1e-4 of the stiffness terms in hunting).
 
 A state whose wheelset leaves the contact table raises FlowError (the orbit machinery ends the branch
@@ -24,7 +24,7 @@ from scipy.linalg import lapack
 from vehicle.builder import BuiltVehicle
 
 from stability.numerics.equilibrium import in_flange
-from stability.numerics.linear import state_matrix
+from stability.numerics.linear import ordered_state_matrix
 from stability.numerics.orbits import FlowError
 
 __all__ = ["VehicleSystem", "DISPLACEMENT_SCALE", "FREQUENCY_SCALE_HZ"]
@@ -75,12 +75,14 @@ class VehicleSystem:
         self._y_hi = np.array([e.y_range[1] for e in self._elements])
         self._q_m, self._q_d = self.free[self.m], self.free[self.d]    # the ODE2 indices of x's coordinates
         self._mm = np.ix_(self._q_m, self._q_m)
+        order = np.concatenate([self._q_m, self._q_d])
+        self._ordered = np.ix_(order, order)
         self.set_speed(mbs.variables.get("V", 1.0))
-        # the massless rows' damping, constant (linear dampers): q̇_d = −D_dd⁻¹·f_d, and f_m gains D_md·q̇_d
+        # the massless rows' damping, constant (linear dampers): D_dd and D_md
         self._set(self.state_of(self._q[self.free], self._v[self.free]), None)
-        D = self._jacobians()[1]
-        self._velocity_d = -np.linalg.inv(D[np.ix_(self.d, self.d)])
-        self._D_md = D[np.ix_(self.m, self.d)]
+        D, nm = self._jacobians()[1], self.m.size
+        self._velocity_d = np.linalg.inv(D[nm:, nm:])
+        self._D_md = D[:nm, nm:]
         self._last = None     # (x, V, q̇_d, M_mm) of the last right-hand side
 
     # --- the configuration ------------------------------------------------------------------------
@@ -143,7 +145,7 @@ class VehicleSystem:
         self._set(x, None)
         f = self._residual()
         v_d = self._velocity_d @ f[self.d]
-        return f[self.m] + self._D_md @ v_d, v_d
+        return f[self.m] - self._D_md @ v_d, v_d
 
     def mass_matrix(self) -> np.ndarray:
         """M_mm at the current configuration."""
@@ -160,12 +162,12 @@ class VehicleSystem:
         return np.concatenate([x[nm:2 * nm], _solve_spd(M, f_m), v_d])
 
     def _jacobians(self) -> tuple[np.ndarray, np.ndarray]:
-        """(∂f/∂q, ∂f/∂q̇) over the free coordinates at the configuration set."""
-        n, mbs, free = self._q.size, self.built.mbs, self.free
+        """(K, D) = (−∂f/∂q, −∂f/∂q̇) over the free coordinates at the configuration set, in the order
+        (m, d)."""
         out = []
-        for a, b in ((1.0, 0.0), (0.0, 1.0)):
-            self.solver.ComputeJacobianODE2RHS(mbs, a, b, 0.0)
-            out.append(np.asarray(self.solver.GetSystemJacobian())[:n, :n][np.ix_(free, free)])
+        for a, b in ((-1.0, 0.0), (0.0, -1.0)):
+            self.solver.ComputeJacobianODE2RHS(self.built.mbs, a, b, 0.0)
+            out.append(np.asarray(self.solver.GetSystemJacobian())[self._ordered])
         return out[0], out[1]
 
     def jacobian(self, x: np.ndarray, V: float) -> np.ndarray:
@@ -182,9 +184,7 @@ class VehicleSystem:
             M_mm = self.mass_matrix()
         self._set(x, v_d)
         K, D = self._jacobians()
-        M = np.zeros((self.free.size, self.free.size))
-        M[np.ix_(self.m, self.m)] = M_mm
-        return state_matrix(M, -D, -K, self.d)
+        return ordered_state_matrix(M_mm, D, K)
 
     # --- what a branch reports --------------------------------------------------------------------
     def lateral(self, x: np.ndarray) -> np.ndarray:
