@@ -38,6 +38,7 @@ def vehicle(options: tuple = ()):
     r = resolve_case({**CASE, **dict(options)})
     built = build(r.model.spec, r.track)
     solve_equilibrium(built, SPEED, r.U_y)
+    built.wheel_rail_set.fast = True
     return built
 
 

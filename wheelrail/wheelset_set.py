@@ -1,7 +1,9 @@
 """All wheelsets' wheel–rail elements of a vehicle as one Exudyn ``ObjectGenericODE2`` over their
 nodes: one Python callback per right-hand side for the whole vehicle, evaluated by the compiled
-kernel (wheelrail.kernel) whenever every element uses its own contact splines, by each element's
-Python kernel otherwise (inside a linearization's quasi-linear contact functions). The Jacobian is
+kernel (wheelrail.kernel) once a time integration or the periodic orbits ask for it
+(``WheelRailSet.fast``) and while every element uses its own contact splines, by each element's
+Python kernel otherwise (a linear analysis, tens of solves, and inside a linearization's quasi-linear
+contact functions; the two agree to 1e-9 of the largest force, tests/test_kernel.py). The Jacobian is
 block-diagonal: each element's analytic one (WheelRailElement.exudyn_jacobian), compiled likewise.
 """
 from __future__ import annotations
@@ -40,6 +42,8 @@ class WheelRailSet:
         self._variables = self.elements[0].variables
         self._rails = None       # the rails' offsets that _params holds
         self.evaluations = 0     # compiled kernel evaluations so far (what ``latest`` reports is the last one's)
+        self.fast = False        # the compiled kernel for the right-hand sides and Jacobians (module doc): it
+                                 # pays for many evaluations; its first call in a process costs ≈ 0.5 s (numba)
 
     def _current_params(self) -> np.ndarray:
         """The kernel's PARAMS rows with the rails' offsets and gauges as they stand."""
@@ -52,9 +56,9 @@ class WheelRailSet:
 
     @property
     def compiled(self) -> bool:
-        """True when the compiled kernel applies: every element on its own contact splines (no element
-        anywhere has its contact functions replaced for a linearization)."""
-        return WheelRailElement.replaced == 0
+        """True when the compiled kernel applies: asked for (``fast``), and every element on its own
+        contact splines (no element anywhere has its contact functions replaced for a linearization)."""
+        return self.fast and WheelRailElement.replaced == 0
 
     def _evaluate(self, q, q_t) -> None:
         """The compiled kernel into _forces and _loads, with the speed and the rails' offsets as they

@@ -307,6 +307,7 @@ class Simulation:
     def __init__(self, built: BuiltVehicle, U_y: float, step: float, bar, track=None, tolerance: float = TOLERANCE,
                  flange_step: float | None = FLANGE_STEP):
         self.built, self.mbs, self.U_y, self.step, self.bar = built, built.mbs, U_y, step, bar
+        built.wheel_rail_set.fast = True      # thousands of right-hand sides: the compiled kernel
         self.tolerance = tolerance
         if flange_step is not None and flange_step < step and abs(step / flange_step - round(step / flange_step)) > 1e-9:
             raise ValueError(f"flange_step = {flange_step:g} s: must divide the time step {step:g} s")

@@ -39,6 +39,8 @@ class VehicleSystem:
 
     def __init__(self, built: BuiltVehicle, U_y: float = 0.0):
         self.built, self.U_y = built, float(U_y)
+        if built.wheel_rail_set is not None:   # the orbits' many right-hand sides and Jacobians: the compiled kernel
+            built.wheel_rail_set.fast = True
         mbs = built.mbs
         self.free = built.ode2_indices()
         massless = np.array([c.massless for c in built.coordinates])
