@@ -50,8 +50,9 @@ class _AeroForce:
         self._steady_map = turn @ shift @ signs
 
     def __call__(self, mbs, t, itemIndex, q, q_t):
+        variables = mbs.variables
         try:
-            V, U_y = mbs.variables["V"], mbs.variables["U_y"]
+            V, U_y = variables["V"], variables["U_y"]
         except KeyError as err:
             raise ValueError(f"mbs.variables[{err.args[0]!r}] must be set (m/s) before solving "
                              "with an aerodynamic element") from None
