@@ -56,18 +56,24 @@ def _she(F, N, mu):
 
 
 @njit(cache=True)
-def _columns(x, c, table, y, g):
-    """The contact columns at y (m) into g, on the piece of y (right-continuous, the end pieces
-    extended: element.ScalarSpline)."""
+def _piece(x, table, y):
+    """(index into c of the piece of y, y minus its first breakpoint): right-continuous, the end pieces
+    extended (element.ScalarSpline)."""
     first, piece0, pieces = table[0], table[1], table[2]
     i = np.searchsorted(x[first:first + pieces + 1], y, side="right") - 1
     if i < 0:
         i = 0
     elif i > pieces - 1:
         i = pieces - 1
-    d = y - x[first + i]
+    return piece0 + i, y - x[first + i]
+
+
+@njit(cache=True)
+def _columns(x, c, table, y, g):
+    """The contact columns at y (m) into g, on the piece of y (_piece)."""
+    i, d = _piece(x, table, y)
     d3, d2 = d * d * d, d * d
-    row = c[piece0 + i]
+    row = c[i]
     for j in range(_COLUMNS):
         g[j] = row[j, 0] * d3 + row[j, 1] * d2 + row[j, 2] * d + row[j, 3]
 
@@ -86,23 +92,20 @@ def _gauged(x, c, table, y, half, g, pair):
 
 
 @njit(cache=True)
-def _wheelset(V, q, q_t, p, flags, x, c, table, g, pair, out, loads):
-    """One wheelset: its generalised forces into out (6), its LOADS into loads; True when its y lies
-    in the table."""
-    kappa, r0 = p[0], p[1]
+def _pose(V, q, q_t, p, x, c, table, g, pair):
+    """One wheelset's pose relative to its rails and its contact columns into g (WheelRailElement._kernel's
+    first part): (y before clamping to the table, y_t, y clamped, whether y lies in the table, half the
+    gauge's deviation, cos/sin of the node's rotations θ0 and θ1, roll, yaw, roll rate, yaw rate, and the
+    rotation's intermediates (cos/sin of heading + θ2, R00, R10, roll_x, roll_y) for the Jacobian)."""
     ch, sh, heading = p[2], p[3], p[4]
-    rail_y, rail_z, rail_roll = p[5], p[6], p[7]
-    kalker, saturation, plane_creep, mean_load = flags[0] != 0, flags[1] != 0, flags[2] != 0, flags[3] != 0
-    y = -sh * q[0] + ch * q[1] - rail_y
+    y_shift = -sh * q[0] + ch * q[1] - p[5]
     y_t = -sh * q_t[0] + ch * q_t[1]
-    loads[4], loads[5] = y, y_t
-    inside = p[8] <= y <= p[9]
     half = 0.5 * p[15]
+    lo, hi = p[8], p[9]
     if half != 0.0:       # each wheel on its own rail (WheelRailElement._gauged)
-        inside = p[8] + abs(half) <= y <= p[9] - abs(half)
-        y = min(max(y, p[8] + abs(half)), p[9] - abs(half))
-    else:
-        y = min(max(y, p[8]), p[9])
+        lo, hi = lo + abs(half), hi - abs(half)
+    inside = lo <= y_shift <= hi
+    y = min(max(y_shift, lo), hi)
     ca, sa, cb, sb = math.cos(q[3]), math.sin(q[3]), math.cos(q[4]), math.sin(q[4])
     cc, sc = math.cos(heading + q[5]), math.sin(heading + q[5])
     R00, R10 = cb * cc, ca * sc + sa * sb * cc
@@ -110,45 +113,77 @@ def _wheelset(V, q, q_t, p, flags, x, c, table, g, pair, out, loads):
     roll = math.atan2(roll_y, roll_x)
     yaw = math.atan2(-sh * R00 + ch * R10, ch * R00 + sh * R10)
     w0, w1, w2 = q_t[3] + sb * q_t[5], ca * q_t[4] - sa * cb * q_t[5], sa * q_t[4] + ca * cb * q_t[5]
-    roll_rate, yaw_rate = ch * w0 + sh * w1, w2
     if half != 0.0:
         _gauged(x, c, table, y, half, g, pair)
     else:
         _columns(x, c, table, y, g)
+    return (y_shift, y_t, y, inside, half, ca, sa, cb, sb, roll, yaw, ch * w0 + sh * w1, w2,
+            (cc, sc, R00, R10, roll_x, roll_y))
+
+
+@njit(cache=True)
+def _mean_normal_load(g, dz, droll):
+    """The mean of the two wheels' normal loads (N; load_transfer off)."""
+    average = 0.0
+    for w in range(2):
+        penetration = -(dz + g[4 + w] * droll) * math.cos(g[2 + w])
+        average += g[8 + w] * penetration**1.5 if penetration > 0.0 else 0.0
+    return 0.5 * average
+
+
+@njit(cache=True)
+def _wheel(w, g, p, kalker, saturation, plane_creep, mean_load, average, dz, droll, omega, ell):
+    """Wheel w's (0 left, 1 right) contact forces in the wheelset's track frame (WheelRailElement._kernel's
+    loop): sigma, the contact arms, its normal load and creep coefficients, creepages, the unsaturated
+    and saturated creep forces and its lateral and vertical force; omega the spin's yaw rate term
+    (1/m), ell the lateral creepage."""
+    r0 = p[1]
+    sigma = 1.0 - 2.0 * w
+    r, delta, arm_y, arm_z, c_h = g[w], g[2 + w], g[4 + w], g[6 + w], g[8 + w]
+    cos_d, sin_d = math.cos(delta), math.sin(delta)
+    pen = -(dz + arm_y * droll) * cos_d
+    N = c_h * pen**1.5 if pen > 0.0 else 0.0
+    load = 0.0
+    if kalker:
+        load = N ** (1.0 / 3.0)
+        f11, f22, f23, f33 = g[10 + w] * load * load, g[12 + w] * load * load, g[14 + w] * N, g[16 + w] * N * load
+    else:
+        f11, f22, f23, f33 = p[13], p[14], 0.0, 0.0
+    xi_x = (r0 - r) / r0 - sigma * abs(arm_y) * omega
+    if plane_creep:
+        cos_t, sin_t = 1.0, 0.0
+    else:
+        cos_t, sin_t = cos_d, sin_d
+    xi_y = ell * cos_t
+    xi_sp = omega * cos_d - sigma * sin_d / r0
+    fx, fy, mz = -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
+    eps = _she(math.hypot(fx, fy), N, p[12]) if saturation else 1.0
+    Fx, Fy, Mz = eps * fx, eps * fy, eps * mz
+    lateral = Fy * cos_t - sigma * (average if mean_load else N) * sin_d
+    vertical = sigma * Fy * sin_t + N * cos_d
+    return (sigma, arm_y, arm_z, c_h, cos_d, sin_d, pen, N, load, f11, f22, f23, f33, xi_x, cos_t, sin_t, xi_y, xi_sp,
+            fx, fy, mz, eps, Fx, Fy, Mz, lateral, vertical)
+
+
+@njit(cache=True)
+def _wheelset(V, q, q_t, p, flags, x, c, table, g, pair, out, loads):
+    """One wheelset: its generalised forces into out (6), its LOADS into loads; True when its y lies
+    in the table."""
+    kappa, r0, ch, sh = p[0], p[1], p[2], p[3]
+    rail_z, rail_roll = p[6], p[7]
+    kalker, saturation, plane_creep, mean_load = flags[0] != 0, flags[1] != 0, flags[2] != 0, flags[3] != 0
+    y_shift, y_t, y, inside, half, ca, sa, cb, sb, roll, yaw, roll_rate, yaw_rate, _ = _pose(V, q, q_t, p, x, c,
+                                                                                           table, g, pair)
+    loads[4], loads[5] = y_shift, y_t
     yaw_curv = kappa + yaw_rate / V
     lateral_creep = (y_t + p[10] * roll_rate) / V - yaw
     dz, droll = q[2] - rail_z - g[19], roll - rail_roll - g[18]
-    average = 0.0
-    if mean_load:
-        for w in range(2):
-            penetration = -(dz + g[4 + w] * droll) * math.cos(g[2 + w])
-            average += g[8 + w] * penetration**1.5 if penetration > 0.0 else 0.0
-        average *= 0.5
+    average = _mean_normal_load(g, dz, droll) if mean_load else 0.0
     F0 = F1 = F2 = M0 = M1 = M2 = 0.0
     for w in range(2):
-        sigma = 1.0 - 2.0 * w
-        r, delta, arm_y, arm_z, c_h = g[w], g[2 + w], g[4 + w], g[6 + w], g[8 + w]
-        cos_d, sin_d = math.cos(delta), math.sin(delta)
-        penetration = -(dz + arm_y * droll) * cos_d
-        N = c_h * penetration**1.5 if penetration > 0.0 else 0.0
-        if kalker:
-            load = N ** (1.0 / 3.0)
-            f11, f22, f23, f33 = g[10 + w] * load * load, g[12 + w] * load * load, g[14 + w] * N, g[16 + w] * N * load
-        else:
-            f11, f22, f23, f33 = p[13], p[14], 0.0, 0.0
-        xi_x = (r0 - r) / r0 - sigma * abs(arm_y) * yaw_curv
-        if plane_creep:
-            cos_t, sin_t = 1.0, 0.0
-        else:
-            cos_t, sin_t = cos_d, sin_d
-        xi_y = lateral_creep * cos_t
-        xi_sp = yaw_curv * cos_d - sigma * sin_d / r0
-        Fx, Fy, Mz = -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
-        if saturation:
-            eps = _she(math.hypot(Fx, Fy), N, p[12])
-            Fx, Fy, Mz = eps * Fx, eps * Fy, eps * Mz
-        lateral = Fy * cos_t - sigma * (average if mean_load else N) * sin_d
-        vertical = sigma * Fy * sin_t + N * cos_d
+        (sigma, arm_y, arm_z, _, cos_d, sin_d, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, _, Fx, _, Mz, lateral,
+         vertical) = _wheel(w, g, p, kalker, saturation, plane_creep, mean_load, average, dz, droll, yaw_curv,
+                            lateral_creep)
         F0, F1, F2 = F0 + Fx, F1 + lateral, F2 + vertical
         M0 += arm_y * vertical - arm_z * lateral
         M1 += arm_z * Fx - sigma * Mz * sin_d
@@ -187,16 +222,10 @@ def wheelset_forces(V, q, q_t, params, flags, x, c, tables, forces, loads):
 @njit(cache=True)
 def _slopes(x, c, table, y, dg):
     """The slopes d/dy of the contact columns at y (m) into dg (element.ScalarSpline.slope)."""
-    first, piece0, pieces = table[0], table[1], table[2]
-    i = np.searchsorted(x[first:first + pieces + 1], y, side="right") - 1
-    if i < 0:
-        i = 0
-    elif i > pieces - 1:
-        i = pieces - 1
-    d = y - x[first + i]
+    i, d = _piece(x, table, y)
     d2 = 3.0 * d * d
     d1 = 2.0 * d
-    row = c[piece0 + i]
+    row = c[i]
     for j in range(_COLUMNS):
         dg[j] = row[j, 0] * d2 + row[j, 1] * d1 + row[j, 2]
 
@@ -223,37 +252,29 @@ def _gauged_slopes(x, c, table, y, half, dg, pair, pair_slopes):
 
 
 @njit(cache=True)
+def _product(a, b, out):
+    """out = a·b of small dense matrices."""
+    for i in range(a.shape[0]):
+        for k in range(b.shape[1]):
+            total = 0.0
+            for j in range(a.shape[1]):
+                total += a[i, j] * b[j, k]
+            out[i, k] = total
+
+
+@njit(cache=True)
 def _wheelset_jacobian(V, q, q_t, p, flags, x, c, table, fq, fv, g, dg, pair, pair_slopes, parts, work, out):
     """fq·∂f/∂q + fv·∂f/∂q̇ (6 × 6) of one wheelset's generalised forces into out: WheelRailElement._kernel
     (its tape), _partials and _chain compiled (T·Aᵀ·Z + the explicit G(θ)ᵀ terms, see _chain); parts
     (2, 5, 6) and work (4, 6, 6: A, Z, T, Aᵀ·Z) buffers."""
     A, Z, T, AZ = work[0], work[1], work[2], work[3]
-    kappa, r0 = p[0], p[1]
-    ch, sh, heading = p[2], p[3], p[4]
-    rail_y, rail_z, rail_roll = p[5], p[6], p[7]
+    kappa, r0, ch, sh = p[0], p[1], p[2], p[3]
+    rail_z, rail_roll = p[6], p[7]
     kalker, saturation, plane_creep, mean_load = flags[0] != 0, flags[1] != 0, flags[2] != 0, flags[3] != 0
     mu = p[12]
     # --- the kernel (WheelRailElement._kernel) and the slopes of the contact columns
-    y = -sh * q[0] + ch * q[1] - rail_y
-    half = 0.5 * p[15]
-    lo, hi = p[8], p[9]
-    if half != 0.0:
-        lo, hi = lo + abs(half), hi - abs(half)
-    inside = lo <= y <= hi
-    y = min(max(y, lo), hi)
-    ca, sa, cb, sb = math.cos(q[3]), math.sin(q[3]), math.cos(q[4]), math.sin(q[4])
-    cc, sc = math.cos(heading + q[5]), math.sin(heading + q[5])
-    R00, R10 = cb * cc, ca * sc + sa * sb * cc
-    roll_y, roll_x = sa * cc + ca * sb * sc, ca * cb
-    roll = math.atan2(roll_y, roll_x)
-    yaw = math.atan2(-sh * R00 + ch * R10, ch * R00 + sh * R10)
-    y_t = -sh * q_t[0] + ch * q_t[1]
-    w0, w1, w2 = q_t[3] + sb * q_t[5], ca * q_t[4] - sa * cb * q_t[5], sa * q_t[4] + ca * cb * q_t[5]
-    roll_rate, yaw_rate = ch * w0 + sh * w1, w2
-    if half != 0.0:
-        _gauged(x, c, table, y, half, g, pair)
-    else:
-        _columns(x, c, table, y, g)
+    (_, y_t, y, inside, half, ca, sa, cb, sb, roll, yaw, roll_rate, yaw_rate,
+     (cc, sc, R00, R10, roll_x, roll_y)) = _pose(V, q, q_t, p, x, c, table, g, pair)
     if not inside:
         dg[:] = 0.0
     elif half != 0.0:
@@ -264,40 +285,13 @@ def _wheelset_jacobian(V, q, q_t, p, flags, x, c, table, fq, fv, g, dg, pair, pa
     ell = (y_t + p[10] * roll_rate) / V - yaw
     dz, droll = q[2] - rail_z - g[19], roll - rail_roll - g[18]
     droll_r, dz_r = dg[18], dg[19]
-    average = 0.0
-    if mean_load:
-        for w in range(2):
-            penetration = -(dz + g[4 + w] * droll) * math.cos(g[2 + w])
-            average += g[8 + w] * penetration**1.5 if penetration > 0.0 else 0.0
-        average *= 0.5
+    average = _mean_normal_load(g, dz, droll) if mean_load else 0.0
     F0 = F1 = F2 = M0 = M1 = M2 = 0.0
     mean_slope_y = mean_slope_z = mean_slope_r = mean_row_lat = mean_row_m0 = 0.0
     for w in range(2):
-        sigma = 1.0 - 2.0 * w
-        r, delta, arm_y, arm_z, c_h = g[w], g[2 + w], g[4 + w], g[6 + w], g[8 + w]
-        cos_d, sin_d = math.cos(delta), math.sin(delta)
-        pen = -(dz + arm_y * droll) * cos_d
-        N = c_h * pen**1.5 if pen > 0.0 else 0.0
-        load = 0.0
-        if kalker:
-            load = N ** (1.0 / 3.0)
-            f11, f22, f23, f33 = g[10 + w] * load * load, g[12 + w] * load * load, g[14 + w] * N, g[16 + w] * N * load
-        else:
-            f11, f22, f23, f33 = p[13], p[14], 0.0, 0.0
-        xi_x = (r0 - r) / r0 - sigma * abs(arm_y) * omega
-        if plane_creep:
-            cos_t, sin_t = 1.0, 0.0
-        else:
-            cos_t, sin_t = cos_d, sin_d
-        xi_y = ell * cos_t
-        xi_sp = omega * cos_d - sigma * sin_d / r0
-        fx, fy, mz = -f11 * xi_x, -f22 * xi_y - f23 * xi_sp, f23 * xi_y - f33 * xi_sp
-        eps = 1.0
-        if saturation:
-            eps = _she(math.hypot(fx, fy), N, mu)
-        Fx, Fy, Mz = eps * fx, eps * fy, eps * mz
-        lateral = Fy * cos_t - sigma * (average if mean_load else N) * sin_d
-        vertical = sigma * Fy * sin_t + N * cos_d
+        (sigma, arm_y, arm_z, c_h, cos_d, sin_d, pen, N, load, f11, f22, f23, f33, xi_x, cos_t, sin_t, xi_y, xi_sp,
+         fx, fy, mz, eps, Fx, Fy, Mz, lateral, vertical) = _wheel(w, g, p, kalker, saturation, plane_creep, mean_load,
+                                                                  average, dz, droll, omega, ell)
         F0, F1, F2 = F0 + Fx, F1 + lateral, F2 + vertical
         M0 += arm_y * vertical - arm_z * lateral
         M1 += arm_z * Fx - sigma * Mz * sin_d
@@ -434,18 +428,8 @@ def _wheelset_jacobian(V, q, q_t, p, flags, x, c, table, fq, fv, g, dg, pair, pa
     Z[3, 5] = arm * fv * rr_5 - yaw_c
     Z[4, 3], Z[4, 4], Z[4, 5] = yr_a, yr_b + fv * sa / V, fv * ca * cb / V
     Z[5, 3], Z[5, 4], Z[5, 5] = rr_a + fv * rr_3, rr_b + fv * rr_4, fv * rr_5
-    for j in range(6):
-        for k in range(6):
-            total = 0.0
-            for z in range(6):
-                total += A[z, j] * Z[z, k]
-            AZ[j, k] = total
-    for i in range(6):
-        for k in range(6):
-            total = 0.0
-            for j in range(6):
-                total += T[i, j] * AZ[j, k]
-            out[i, k] = total
+    _product(A.T, Z, AZ)
+    _product(T, AZ, out)
     if fq != 0.0:   # the explicit dependence of G(θ)ᵀ·M on θ1, θ2
         out[4, 3] += fq * (-sa * m1 + ca * M2)
         out[5, 3] += fq * (-ca * cb * m1 - sa * cb * M2)
