@@ -18,7 +18,9 @@ Default vehicle (paper_vehicle, profiles), stability.numerics.nonlinear.Simulati
    samples), relative to that excursion; at the end (the last 0.5 s) the largest wheelset amplitude
    (half peak-to-peak). Over the whole 2 s the lateral shifts drift apart between any two steps (the
    impacts and the contact jumps make the transient sensitive), so pointwise agreement is asked only
-   over the impact.
+   over the impact. The run with the flange step hands its watcher one sample per 2 ms (as the
+   studies see it): its impact figures are those samples' (its trajectory is the uniform 0.25 ms
+   run's while near the flange, tests/test_integration_invariants.py).
 3. **The cycle a flange start settles on** (nonlinear.settled_cycle, what the nonlinear studies start
    their ramps and branches from) at 0.25 ms and at the default 2 ms (FLANGE_STEP near the flange):
    from each settled state SETTLED_FOLLOW_S at 0.5 ms, frequency and first-harmonic amplitude over
