@@ -24,9 +24,9 @@ the speed at which the limit cycle dies (True, VSD 51, 2013).
    instead of v_start 571 km/h: the deaths at r/2 and r/4 move +0.021 % each, V_nl +0.07 %; 6 %:
    +0.03 %; 3 %: −0.3 … −0.6 %; half the simulated time). When the two agree within RAMP_AGREEMENT
    (0.5 %) the slower one's speed is V_nl. When they do not, the cycle dies slowly, as it does where
-   the branch of limit cycles ends in a supercritical Hopf point: it decays at a rate ∝ (V_H − V), so the ramp passes
-   ΔV ∝ √r below the end before the amplitude has fallen below the threshold, V(r) = V* − c·√r, and
-   V_nl is the limit V* = (√2·V(r/2) − V(r))/(√2 − 1), checked by a third ramp at r/4, whose death
+   the branch of limit cycles ends in a supercritical Hopf point: it decays at a rate ∝ (V_H − V), so
+   the ramp passes ΔV ∝ √r below the end before the amplitude has fallen below the threshold,
+   V(r) = V* − c·√r, and V_nl is the limit V* = (√2·V(r/2) − V(r))/(√2 − 1), checked by a third ramp at r/4, whose death
    must lie within RAMP_AGREEMENT of the law's V* − c·√(r/4) (measured on straight track: V(r),
    V(r/2), V(r/4) = 467.6, 477.7, 484.7 km/h, the law predicts 484.6 from the first two, and V* =
    502.1 km/h against the linear Hopf point 502.6 km/h). A limit at or above v_start, or a third ramp
@@ -61,10 +61,11 @@ measures it). Near the flange the step is FLANGE_STEP (0.25 ms; Simulation): a f
 excursion needs it for 1 % (0.25 ms: within 0.5 % of 0.125 ms, 2 ms: 3.8–5.7 % off), while the
 attractor that a flange start settles on is the same at 2 ms within 0.05 %. The pre-step user
 function records the state at the start of each step (the wheel–rail records from the compiled
-kernel's last right-hand side, wheelrail.kernel). Along the ramp the EN 14363 stability quantities are evaluated
-(:mod:`stability.numerics.en14363`): the sliding 100 m rms of ΣY per wheelset and of the lateral acceleration
-of each bogie frame's centre, band-pass filtered at f0 ± 2 Hz (f0 the median hunting frequency of
-the ramp), and Y/Q of every wheel against Nadal's limit at the table's largest contact angle.
+kernel's last right-hand side, wheelrail.kernel). Along the ramp the EN 14363 stability quantities
+are evaluated (:mod:`stability.numerics.en14363`): the sliding 100 m rms of ΣY per wheelset and of
+the lateral acceleration of each bogie frame's centre, band-pass filtered at f0 ± 2 Hz (f0 the median
+hunting frequency of the ramp), and Y/Q of every wheel against Nadal's limit at the table's largest
+contact angle.
 """
 from __future__ import annotations
 
@@ -340,8 +341,8 @@ class Simulation:
         """Integrate from ``state`` (q, v, a) for up to ``duration`` s with the speed ``speed_of(t)``
         (m/s, t from the start of this run); ``watch(sample, state)`` gets the sample (dict) and a
         function ``state()`` of the state (q, q_t, q_tt arrays) at every ``step`` and returns False to
-        stop. Near the flange the run takes ``flange_step`` (the class doc). Returns False when the solver failed (self.error says
-        why)."""
+        stop. Near the flange the run takes ``flange_step`` (the class doc). Returns False when the
+        solver failed (self.error says why)."""
         self.built.set_operating_point(speed_of(0.0), self.U_y)
         self._place_rails()
         self.stopped = False
@@ -707,7 +708,9 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
             bar.set_description(f"nonlinear: ramp {r * KMH:.2f} km/h/s")
             periods, samples, ok = run_periods(sim, origin.state, lambda t, r=r, v0=v0: v0 - r * t,
                                                (v0 - v_end) / r, lambda ps: _dead(ps, threshold))
-            periods, samples = head + _shifted(periods, origin.t1), head_samples + _shifted(samples, origin.t1)
+            dt = origin.t1          # the run's times from the start of the path
+            periods = head + [replace(p, t0=p.t0 + dt, t1=p.t1 + dt) for p in periods]
+            samples = head_samples + [{**s, "t": s["t"] + dt} for s in samples]
             first = first or (periods, samples)
             failed = _failure(sim, ok)
             if failed:
@@ -755,7 +758,7 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
 def _restart(first, v_start: float, rate: float, threshold: float, settled: Period):
     """Where a ramp starts: the first from the settled cycle at v_start; a later one (a slower rate) on
     the first ramp's path, from the end of its period at the lowest speed ≥ (1 + RESTART_MARGIN) × the
-    first ramp's death speed (module doc, 2), or at v_start when none lies below it. Returns (the
+    first ramp's death speed (module doc, 3), or at v_start when none lies below it. Returns (the
     period whose end state it starts from, the first ramp's periods and samples up to there, its speed
     there m/s)."""
     if first is not None:
@@ -767,14 +770,6 @@ def _restart(first, v_start: float, rate: float, threshold: float, settled: Peri
             return (origin, periods[:periods.index(origin) + 1], [s for s in samples if s["t"] < origin.t1],
                     v_start - rate * origin.t1)
     return replace(settled, t0=0.0, t1=0.0), [], [], v_start
-
-
-def _shifted(items: list, dt: float) -> list:
-    """Periods or samples of a run moved in time by ``dt`` s (a ramp that starts on another's path)."""
-    if dt == 0.0:
-        return items
-    return [replace(p, t0=p.t0 + dt, t1=p.t1 + dt) if isinstance(p, Period) else {**p, "t": p["t"] + dt}
-            for p in items]
 
 
 def _extrapolated(ramps: list[dict], v_start: float) -> float | None:
