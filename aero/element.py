@@ -20,7 +20,7 @@ from exudyn.itemInterface import ObjectGenericODE2
 from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
 
 from .coefficients import AeroTable
-from .loads import _FORCE_SIGN, _MOMENT_SIGN, aero_loads_rotated, shift_moment_point
+from .loads import _FORCE_SIGN, _MOMENT_SIGN, aero_loads_rotated, body_axis_loads, shift_moment_point
 from .wind import relative_wind
 
 __all__ = ["add_aero_element"]
@@ -85,7 +85,8 @@ class _AeroForce:
         J = np.zeros((6, 6))
         if factor_q == 0.0:
             return J
-        V, U_y = mbs.variables["V"], mbs.variables["U_y"]
+        variables = mbs.variables
+        V, U_y = variables["V"], variables["U_y"]
         theta = [self.theta0[k] + q[3 + k] for k in range(3)]
         c0, s0, c1, s1 = math.cos(theta[0]), math.sin(theta[0]), math.cos(theta[1]), math.sin(theta[1])
         if self.follow_attitude:
@@ -112,9 +113,7 @@ class _AeroForce:
         w = self.A0 @ np.array([-V, U_y, 0.0])     # the air's velocity, global
         w_body = R.T @ w
         beta = math.atan2(w_body[1], -w_body[0])
-        signs = 0.5 * self.table.rho * speed2 * self.table.area * np.concatenate(
-            [_FORCE_SIGN, self.table.length * _MOMENT_SIGN])
-        body, d_body = signs * self.table.at(beta), signs * self.table.at(beta, 1)
+        body, d_body = (body_axis_loads(self.table, beta, speed2, nu) for nu in (0, 1))
         r = self.ref_offset
         moment = body[3:] + np.cross(r, body[:3])     # about the CG, body axes
         out = np.empty((6, 3))

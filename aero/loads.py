@@ -20,9 +20,10 @@ _FORCE_SIGN = np.array([-1.0, 1.0, 1.0])
 _MOMENT_SIGN = np.array([-1.0, -1.0, 1.0])
 
 
-def body_axis_loads(table: AeroTable, beta: float, speed2: float) -> np.ndarray:
-    """Loads (Fx, Fy, Fz, Mx, My, Mz) in the body axes for relative yaw β (rad) and |V+U|² (m²/s²)."""
-    c = table.at(beta)
+def body_axis_loads(table: AeroTable, beta: float, speed2: float, nu: int = 0) -> np.ndarray:
+    """Loads (Fx, Fy, Fz, Mx, My, Mz) in the body axes for relative yaw β (rad) and |V+U|² (m²/s²);
+    nu = 1: their slopes d/dβ (per rad)."""
+    c = table.at(beta, nu)
     q_area = 0.5 * table.rho * speed2 * table.area
     return np.concatenate([q_area * _FORCE_SIGN * c[:3], q_area * table.length * _MOMENT_SIGN * c[3:]])
 
