@@ -24,7 +24,7 @@ from tqdm import tqdm
 
 from stability.numerics.equilibrium import KMH, solve_equilibrium
 from stability.numerics.nonlinear import Simulation, run_periods
-from stability.numerics.track_response import alignment_response
+from stability.numerics.track_response import track_response
 from stability.studies.cases import resolve_case
 from vehicle.builder import build
 from vehicle.irregularity import (BANDS, CHANNELS, DEFAULT_BAND, Irregularity, kink, ore_b176, ore_b176_psd,
@@ -307,7 +307,7 @@ def test_linear_alignment_response_equals_the_time_integration(sine_run):
     fits, (built, U_y) = sine_run
     _, ((a, p, _), (_, p_rail, _)) = fits
     amplitude, wavelength, V = SINE
-    response = alignment_response(built, U_y, V, [V / wavelength])
+    response = track_response(built, U_y, V, [V / wavelength])
     h = response.wheelset_y[0]
     np.testing.assert_allclose(np.abs(h) * amplitude, a, rtol=0.02)
     phase = p - p_rail[-1]   # the rearmost wheelset is the last
@@ -318,10 +318,10 @@ def test_uniform_alignment_moves_the_vehicle_with_the_track(sine_run):
     """At ω = 0 (wavelength → ∞: every wheelset in phase) the vehicle translates with the track: 1 mm/mm
     for every wheelset and frame, ΣY zero (the forcing columns' sign and size)."""
     _, (built, U_y) = sine_run
-    response = alignment_response(built, U_y, SINE[2], [0.0])
+    response = track_response(built, U_y, SINE[2], [0.0])
     np.testing.assert_allclose(response.wheelset_y, 1.0, atol=1e-6)
     np.testing.assert_allclose(response.frame_y, 1.0, atol=1e-6)
-    assert np.abs(response.sum_y).max() < 1e-6 * np.abs(alignment_response(built, U_y, SINE[2], [1.0]).sum_y).max()
+    assert np.abs(response.sum_y).max() < 1e-6 * np.abs(track_response(built, U_y, SINE[2], [1.0]).sum_y).max()
     assert set(response.to_dict()["frequencies"][0]["wheelsets"]) == set(response.wheelsets)
 
 
@@ -330,7 +330,7 @@ def test_rms_response_is_the_integral_of_the_psd(sine_run):
     the wheelsets' rms is that of the alignment, √(S0·Δn) with Δn = 0.01 Hz / V."""
     _, (built, U_y) = sine_run
     V, S0 = SINE[2], 1e-6
-    response = alignment_response(built, U_y, V, np.linspace(0.0, 0.01, 11))
+    response = track_response(built, U_y, V, np.linspace(0.0, 0.01, 11))
     rms = response.rms(lambda n: np.full_like(n, S0))
     np.testing.assert_allclose(rms["wheelset_y"], math.sqrt(S0 * 0.01 / V), rtol=1e-3)
 

@@ -32,7 +32,7 @@ from stability.numerics.equilibrium import KMH, solve_equilibrium
 from stability.numerics.linear import contact_linearization, linearize, linearized_contact
 from stability.numerics.nonlinear import wheelset_ahead
 
-__all__ = ["CHANNELS", "TrackResponse", "AlignmentResponse", "track_response", "alignment_response", "rail_roll_slope"]
+__all__ = ["CHANNELS", "TrackResponse", "track_response", "rail_roll_slope"]
 
 CHANNELS = ("alignment", "level", "cross_level")   # the inputs (vehicle.irregularity's channels but the gauge)
 ROLL_STEP = 1e-6      # rad: the central differences of rail_roll_slope
@@ -61,47 +61,44 @@ class TrackResponse:
     def frame_acc(self) -> np.ndarray:
         return -(2 * np.pi * self.frequency_hz[:, None]) ** 2 * self.frame_y
 
-    def series(self) -> dict[str, tuple[np.ndarray, str, float]]:
-        """name → (complex response, unit per mm of the input: 'mm_per_mm', 'kN_per_mm' or
-        'ms2_per_mm', factor from the SI response per m to it): what the table and the figure show."""
+    def series(self) -> dict[tuple[str, str], tuple[np.ndarray, str, float]]:
+        """(body, quantity: 'y', 'sum_y', 'acc' or 'z') → (complex response, unit per mm of the input:
+        'mm_per_mm', 'kN_per_mm' or 'ms2_per_mm', factor from the SI response per m to it): what the
+        table, the JSON and the figure show."""
         out = {}
         for k, n in enumerate(self.wheelsets):
-            out[f"{n}_y"] = (self.wheelset_y[:, k], "mm_per_mm", 1.0)
-            out[f"{n}_sum_y"] = (self.sum_y[:, k], "kN_per_mm", 1e-6)
+            out[n, "y"] = (self.wheelset_y[:, k], "mm_per_mm", 1.0)
+            out[n, "sum_y"] = (self.sum_y[:, k], "kN_per_mm", 1e-6)
         for k, n in enumerate(self.frames):
-            out[f"{n}_y"] = (self.frame_y[:, k], "mm_per_mm", 1.0)
-            out[f"{n}_acc"] = (self.frame_acc[:, k], "ms2_per_mm", 1e-3)
-            out[f"{n}_z"] = (self.frame_z[:, k], "mm_per_mm", 1.0)
+            out[n, "y"] = (self.frame_y[:, k], "mm_per_mm", 1.0)
+            out[n, "acc"] = (self.frame_acc[:, k], "ms2_per_mm", 1e-3)
+            out[n, "z"] = (self.frame_z[:, k], "mm_per_mm", 1.0)
         return out
 
     def rows(self) -> list[dict]:
         """One CSV row per frequency: frequency_hz, wavelength_m (empty at 0 Hz), and per series of
-        :meth:`series` ``<name>_<unit>`` (the amplitude) and ``<name>_phase_deg``."""
+        :meth:`series` ``<body>_<quantity>_<unit>`` (the amplitude) and ``<body>_<quantity>_phase_deg``."""
         out = []
         for i, f in enumerate(self.frequency_hz.tolist()):
             row = {"frequency_hz": f, "wavelength_m": self.speed / f if f > 0 else None}
-            for name, (h, unit, factor) in self.series().items():
-                row[f"{name}_{unit}"] = abs(h[i]) * factor
-                row[f"{name}_phase_deg"] = math.degrees(float(np.angle(h[i])))
+            for (body, quantity), (h, unit, factor) in self.series().items():
+                row[f"{body}_{quantity}_{unit}"] = abs(h[i]) * factor
+                row[f"{body}_{quantity}_phase_deg"] = math.degrees(float(np.angle(h[i])))
             out.append(row)
         return out
 
     def to_dict(self) -> dict:
         """JSON-ready: per frequency (Hz) and wavelength (m) the amplitude (mm/mm, kN/mm, (m/s²)/mm) and
-        phase (°) of each wheelset's lateral displacement and ΣY and each frame's lateral displacement,
-        acceleration and vertical displacement."""
-        def entry(z, scale):
-            return {"amplitude": float(abs(z)) * scale, "phase_deg": math.degrees(float(np.angle(z)))}
+        phase (°) of each series (:meth:`series`) under its wheelset or frame, as ``<quantity>_<unit>``."""
+        series = self.series()
         rows = []
         for i, f in enumerate(self.frequency_hz.tolist()):
-            rows.append({"frequency_hz": f, "wavelength_m": self.speed / f if f > 0 else math.inf,
-                         "wheelsets": {n: {"y_mm_per_mm": entry(self.wheelset_y[i, k], 1.0),
-                                           "sum_y_kN_per_mm": entry(self.sum_y[i, k], 1e-6)}
-                                       for k, n in enumerate(self.wheelsets)},
-                         "frames": {n: {"y_mm_per_mm": entry(self.frame_y[i, k], 1.0),
-                                        "acc_ms2_per_mm": entry(self.frame_acc[i, k], 1e-3),
-                                        "z_mm_per_mm": entry(self.frame_z[i, k], 1.0)}
-                                    for k, n in enumerate(self.frames)}})
+            bodies = {"wheelsets": {n: {} for n in self.wheelsets}, "frames": {n: {} for n in self.frames}}
+            for (body, quantity), (h, unit, factor) in series.items():
+                kind = "wheelsets" if body in self.wheelsets else "frames"
+                bodies[kind][body][f"{quantity}_{unit}"] = {"amplitude": float(abs(h[i])) * factor,
+                                                            "phase_deg": math.degrees(float(np.angle(h[i])))}
+            rows.append({"frequency_hz": f, "wavelength_m": self.speed / f if f > 0 else math.inf, **bodies})
         return {"speed_kmh": self.speed * KMH, "input": self.channel,
                 "phase_reference": f"{self.channel.replace('_', ' ')} under the rearmost wheelset", "frequencies": rows}
 
@@ -114,9 +111,6 @@ class TrackResponse:
         return {name: np.sqrt(trapezoid(np.abs(h) ** 2 * s[:, None], f, axis=0))
                 for name, h in (("wheelset_y", self.wheelset_y), ("frame_y", self.frame_y), ("sum_y", self.sum_y),
                                 ("frame_acc", self.frame_acc), ("frame_z", self.frame_z))}
-
-
-AlignmentResponse = TrackResponse   # the name of the alignment-only first version
 
 
 def track_response(built: BuiltVehicle, U_y: float, speed: float, frequencies_hz, channel: str = "alignment") -> TrackResponse:
@@ -194,8 +188,3 @@ def rail_roll_slope(element, state, step: float = ROLL_STEP) -> np.ndarray:
     finally:
         element.rail = rail
     return (forces[0] - forces[1]) / (2.0 * step)
-
-
-def alignment_response(built: BuiltVehicle, U_y: float, speed: float, frequencies_hz) -> TrackResponse:
-    """track_response to a lateral alignment (kept for its callers)."""
-    return track_response(built, U_y, speed, frequencies_hz, "alignment")

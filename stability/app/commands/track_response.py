@@ -60,9 +60,9 @@ def run(args) -> CommandResult:
     data = {**response.to_dict(), "model": r.model.name, "operating_point": r.point.to_dict()}
     lines = [f"linear response to the {args.input.replace('_', ' ')} at {args.speed:g} km/h, "
              f"{args.f_min:g}–{args.f_max:g} Hz ({args.points} frequencies): largest amplitudes"]
-    for name, (h, unit, factor) in response.series().items():
+    for (body, quantity), (h, unit, factor) in response.series().items():
         i = int(np.argmax(np.abs(h)))
-        lines.append(f"  {name:<16} {abs(h[i]) * factor:10.4g} {unit.replace('_per_', '/').replace('ms2', 'm/s²'):<9} "
+        lines.append(f"  {body + '_' + quantity:<16} {abs(h[i]) * factor:10.4g} {unit.replace('_per_', '/').replace('ms2', 'm/s²'):<9} "
                      f"at {frequencies[i]:.3g} Hz")
     if args.psd:
         level = args.psd[4:]
@@ -96,10 +96,10 @@ def write_outputs(out, response, title: str) -> list:
         writer.writeheader()
         writer.writerows(rows)
     groups = {}
-    for name, (h, unit, factor) in response.series().items():
-        kind = "sum_y" if name.endswith("_sum_y") else name.rsplit("_", 1)[-1]
-        label = {"y": "lateral y (mm/mm)", "sum_y": "ΣY (kN/mm)", "acc": "frame ÿ ((m/s²)/mm)", "z": "frame z (mm/mm)"}[kind]
-        groups.setdefault(label, {})[name] = h * factor
+    for (body, quantity), (h, unit, factor) in response.series().items():
+        label = {"y": "lateral y (mm/mm)", "sum_y": "ΣY (kN/mm)", "acc": "frame ÿ ((m/s²)/mm)",
+                 "z": "frame z (mm/mm)"}[quantity]
+        groups.setdefault(label, {})[f"{body}_{quantity}"] = h * factor
     # a quantity the input does not move (a vertical one by an alignment on straight track): rounding only
     groups = {k: v for k, v in groups.items() if max(float(np.max(np.abs(h))) for h in v.values()) > NEGLIGIBLE}
     fig, axes = plots.plot_frequency_response(response.frequency_hz, groups)
