@@ -21,8 +21,9 @@ from tqdm import tqdm
 from stability.studies.cases import resolve_case
 from stability.numerics.critical import critical_speed, stability_at
 from stability.numerics.equilibrium import KMH, solve_equilibrium
-from stability.numerics.nonlinear import (RAMP_PER_PERIOD, RESTART_MARGIN, Simulation, _death_speed, _estimate,
-                                          _extrapolated, _Periods, default_ramp, nonlinear_critical_speed, run_periods)
+from stability.numerics.nonlinear import (CHECK_RESTART_MARGIN, RAMP_PER_PERIOD, RESTART_MARGIN, Simulation,
+                                          _death_speed, _estimate, _extrapolated, _Periods, default_ramp,
+                                          nonlinear_critical_speed, run_periods)
 from vehicle.builder import build
 from vehicle.track import body_acceleration
 
@@ -236,8 +237,8 @@ def test_death_follows_the_square_root_law_of_the_ramp_rate(straight):
 @pytest.mark.slow
 def test_the_reported_ramp_is_the_slowest_ramps_path_from_v_start(straight):
     """The slower ramps start on the first one's path where it passed (1 + RESTART_MARGIN) × its death
-    speed: the reported ramp runs from v_start without a gap in time, at the first rate down to there
-    and at the slowest rate after it."""
+    speed, the third (the check at r/4) (1 + CHECK_RESTART_MARGIN) ×: the reported ramp runs from
+    v_start without a gap in time, at the first rate down to there and at the slowest rate after it."""
     _, result = straight
     ramp, first = result.ramp, result.ramps[0]
     assert abs(ramp[0].t0) < 1e-12 and all(abs(b.t0 - a.t1) < 1e-12 for a, b in zip(ramp, ramp[1:]))
@@ -246,7 +247,8 @@ def test_the_reported_ramp_is_the_slowest_ramps_path_from_v_start(straight):
     assert all(r == pytest.approx(first["ramp_kmh_per_s"], rel=1e-6) for r in rates[:switch])
     assert all(r == pytest.approx(result.ramp_rate * KMH, rel=1e-6) for r in rates[switch:])
     restart = result.v_start * KMH - first["ramp_kmh_per_s"] * ramp[switch].t0
-    assert (1 + RESTART_MARGIN) * first["death_kmh"] <= restart < (1 + RESTART_MARGIN) * first["death_kmh"] + 1.0
+    margin = CHECK_RESTART_MARGIN if len(result.ramps) == 3 else RESTART_MARGIN
+    assert (1 + margin) * first["death_kmh"] <= restart < (1 + margin) * first["death_kmh"] + 1.0
 
 
 @pytest.mark.slow

@@ -30,12 +30,23 @@ the speed at which the limit cycle dies (True, VSD 51, 2013).
    must lie within RAMP_AGREEMENT of the law's V* − c·√(r/4) (measured on straight track: V(r),
    V(r/2), V(r/4) = 467.6, 477.7, 484.7 km/h, the law predicts 484.6 from the first two, and V* =
    502.1 km/h against the linear Hopf point 502.6 km/h). A limit at or above v_start, or a third ramp
-   off the law, leaves V_nl unconverged in the ramp rate: the status is ``inconclusive``.
+   off the law, leaves V_nl unconverged in the ramp rate: the status is ``inconclusive``. The third
+   ramp starts on the first one's path at (1 + CHECK_RESTART_MARGIN) × its death speed: its death only
+   tests the law, to 0.5 %, where V(r/2) enters V* 3.4-fold (V* = 3.41·V(r/2) − 2.41·V(r)); measured on
+   straight track (r = 4.07, 4.76, 4.84 km/h/s from v_start 1.10, 1.15, 1.20 × the local critical
+   speed), 8 % against 10 %: the deaths at r/4 +0.023, +0.018, +0.010 %, the law's check −0.06 → −0.03,
+   −0.07 → −0.05, −0.06 → −0.05 %, V_nl unchanged, the third ramp's simulated time −27 %; 7 %: +0.015 %,
+   6 %: +0.005 % (default start). The ramp at r/2 keeps 10 %: at 8 % its deaths move +0.026, +0.014,
+   +0.024 % and V_nl +0.09, +0.05, +0.08 %.
 4. **Confirmations.** From the limit-cycle state of the (slower) ramp just above 1.03·V_nl the vehicle
    runs at constant 0.97·V_nl and 1.03·V_nl for CONFIRM_PERIODS periods: the first must decay, the
    second keep its limit cycle (the verdict: the amplitude trend over the last TREND_PERIODS
    periods — falling by more than DECAY_TREND per period decays, rising by more keeps a cycle, and
    in between it is a cycle unless it is below ``threshold``); the status says when they do not.
+   20 periods (measured on straight track: the trends over the last 10 of 20 are −4.9 and −0.004 %
+   per period, the verdicts those of 40 periods, −7.2 % (dead at 39) and +0.003 %; from v_start 1.10
+   and 1.20 × the local critical speed −4.8, −4.7 and −0.011, −0.008 %; at 10 periods the upper run's
+   start transient, 1.06 → 1.04 mm, still reads up to −0.19 %, near DECAY_TREND).
 
 Statuses (:data:`STATUSES`): ``found`` (and confirmed, when confirmations were run); ``inconclusive``
 (a death speed that the rule of 3 does not accept — the ramp rate not converged — or a start cycle
@@ -87,7 +98,8 @@ from stability.numerics.vehicle_limits import stability_limits
 __all__ = ["NonlinearCriticalSpeed", "Period", "Confirmation", "Simulation", "nonlinear_critical_speed",
            "default_start", "default_ramp", "bifurcation_type", "run_periods", "settled_cycle", "STATUSES",
            "THRESHOLD", "STEP", "START_FACTOR", "wheelset_ahead",
-           "RAMP_PER_PERIOD", "RESTART_MARGIN", "RETRIES", "FLANGE_STEP", "FLANGE_ZONE", "TOLERANCE"]
+           "RAMP_PER_PERIOD", "RESTART_MARGIN", "CHECK_RESTART_MARGIN", "RETRIES", "FLANGE_STEP", "FLANGE_ZONE",
+           "TOLERANCE"]
 
 STATUSES = ("found", "inconclusive", "unconfirmed", "no_limit_cycle", "not_settled", "survives_to_v_end", "left_table",
             "integration_failed")
@@ -110,12 +122,13 @@ SETTLE_MAX_S = 30.0       # s: simulated time allowed to reach a steady limit cy
 RAMP_PER_PERIOD = 0.005   # the default ramp lowers the speed by at most this fraction per hunting period
 DEAD_PERIODS = 3          # periods below threshold that end a ramp or a confirmation
 RAMP_AGREEMENT = 0.005    # the ramps at rate r and r/2 agree when their death speeds differ by at most this
-RESTART_MARGIN = 0.10     # the slower ramps start on the first one's path this far above its death speed
+RESTART_MARGIN = 0.10     # the ramp at r/2 starts on the first one's path this far above its death speed ...
+CHECK_RESTART_MARGIN = 0.08  # ... and the check at r/4 (whose death only tests the law) this far
 TREND_PERIODS = 10        # a confirmation's verdict is the amplitude trend over its last this many periods ...
 DECAY_TREND = 0.002       # ... "decays" when it falls by more than this per period (or below the threshold)
 CONFIRM_FACTORS = (0.97, 1.03)
 SUBCRITICAL_MARGIN = 0.01  # V_nl this far below the local linear critical speed makes the bifurcation subcritical
-CONFIRM_PERIODS = 40
+CONFIRM_PERIODS = 20
 MAX_PERIOD_S = 1.0        # s: a "period" is closed after this long without a crossing (a dying motion)
 MIN_FREQUENCY_HZ = 1.0 / MAX_PERIOD_S
 MIN_PERIOD_S = 1.0 / 40.0  # s: crossings sooner than this (or half the last period) are ripples, not periods
@@ -703,7 +716,8 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
         first = None      # the first ramp's (periods, samples): the later ones start on its path
         while rates:
             r = rates.pop(0)
-            origin, head, head_samples, v0 = _restart(first, v_start, rate, threshold, settle[-1])
+            margin = CHECK_RESTART_MARGIN if len(ramps) == 2 else RESTART_MARGIN
+            origin, head, head_samples, v0 = _restart(first, v_start, rate, threshold, settle[-1], margin)
             bar.reset(total=(v0 - v_end) / r)
             bar.set_description(f"nonlinear: ramp {r * KMH:.2f} km/h/s")
             periods, samples, ok = run_periods(sim, origin.state, lambda t, r=r, v0=v0: v0 - r * t,
@@ -755,15 +769,15 @@ def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm
                       confirmations, limits, estimate)
 
 
-def _restart(first, v_start: float, rate: float, threshold: float, settled: Period):
+def _restart(first, v_start: float, rate: float, threshold: float, settled: Period, margin: float):
     """Where a ramp starts: the first from the settled cycle at v_start; a later one (a slower rate) on
-    the first ramp's path, from the end of its period at the lowest speed ≥ (1 + RESTART_MARGIN) × the
+    the first ramp's path, from the end of its period at the lowest speed ≥ (1 + ``margin``) × the
     first ramp's death speed (module doc, 3), or at v_start when none lies below it. Returns (the
     period whose end state it starts from, the first ramp's periods and samples up to there, its speed
     there m/s)."""
     if first is not None:
         periods, samples = first
-        target = (1 + RESTART_MARGIN) * _death_speed(periods, threshold)
+        target = (1 + margin) * _death_speed(periods, threshold)
         above = [p for p in periods if v_start - rate * p.t1 >= target]
         if above:
             origin = above[-1]
