@@ -100,6 +100,7 @@ class BuiltVehicle:
     _ode2_indices: np.ndarray | None = field(default=None, init=False, repr=False)
     _load_vectors: dict = field(default_factory=dict, init=False, repr=False)   # the mass loads' vectors set
     _load_terms: dict = field(default_factory=dict, init=False, repr=False)     # body_acceleration_terms per body
+    _speed_loads: list = field(default_factory=list, init=False, repr=False)    # (name, load, terms) with a V² part
 
     def set_operating_point(self, speed: float, lateral_air_velocity: float = 0.0) -> None:
         """Speed V (m/s, > 0) and lateral air velocity U_y (m/s, track frame) for the next solve."""
@@ -110,13 +111,20 @@ class BuiltVehicle:
         if not self._load_terms:
             self._load_terms.update({name: body_acceleration_terms(self.track, self.headings[name])
                                      for name in self.mass_loads})
+            for name, load in self.mass_loads.items():   # without a centrifugal part (straight track): set once
+                gravity, centrifugal = self._load_terms[name]
+                if not any(centrifugal):
+                    self._set_load(name, load, list(gravity))
+            self._speed_loads.extend((name, load, *self._load_terms[name]) for name, load in self.mass_loads.items()
+                                     if any(self._load_terms[name][1]))
         v2 = speed**2
-        for name, load in self.mass_loads.items():   # a time integration's ramp calls this at every step
-            (g0, g1, g2), (c0, c1, c2) = self._load_terms[name]
-            vector = [g0 + v2 * c0, g1 + v2 * c1, g2 + v2 * c2]      # body_acceleration, in floats
-            if self._load_vectors.get(name) != vector:
-                self.mbs.SetLoadParameter(load, "loadVector", vector)
-                self._load_vectors[name] = vector
+        for name, load, (g0, g1, g2), (c0, c1, c2) in self._speed_loads:   # a ramp calls this at every step
+            self._set_load(name, load, [g0 + v2 * c0, g1 + v2 * c1, g2 + v2 * c2])   # body_acceleration, in floats
+
+    def _set_load(self, name: str, load: int, vector: list[float]) -> None:
+        if self._load_vectors.get(name) != vector:
+            self.mbs.SetLoadParameter(load, "loadVector", vector)
+            self._load_vectors[name] = vector
 
     @property
     def speed(self) -> float:

@@ -80,6 +80,7 @@ contact angle.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -336,6 +337,10 @@ class Simulation:
         self.frames = [(built.mbs.GetNodeODE2Index(built.nodes[n]), math.cos(built.headings[n]),
                         math.sin(built.headings[n])) for n in frames]
         self.onset = self.elements[0].table.flange_onset
+        left, right = self.onset      # _near_flange's bounds (±inf on a side without a flange)
+        self._zone = (math.inf if left is None else left - FLANGE_ZONE,
+                      -math.inf if right is None else right + FLANGE_ZONE)
+        self._lookahead = FLANGE_LOOKAHEAD * step
         # the wheelset nodes' ODE2 coordinates (in wheel_rail_set's order) and their tables' y ranges
         self._columns = np.concatenate([np.arange(i, i + 6) for i in self.index])
         self._y_range = tuple(np.array([e.y_range[k] for e in self.elements]) for k in (0, 1))
@@ -390,11 +395,13 @@ class Simulation:
     def _near_flange(self, y: list[float], y_t: list[float]) -> bool:
         """Whether a wheelset's lateral shift relative to the rails y (m), or where its lateral velocity
         y_t (m/s) takes it in FLANGE_LOOKAHEAD steps, lies within FLANGE_ZONE of its flange."""
-        left, right = self.onset
-        lookahead = FLANGE_LOOKAHEAD * self.step
-        ahead = [a + lookahead * b for a, b in zip(y, y_t)]
-        return bool((left is not None and max(max(y), max(ahead)) >= left - FLANGE_ZONE) or
-                    (right is not None and min(min(y), min(ahead)) <= right + FLANGE_ZONE))
+        left, right = self._zone      # (called at every step: plain floats, no lists)
+        lookahead = self._lookahead
+        for a, b in zip(y, y_t):
+            ahead = a + lookahead * b
+            if a >= left or ahead >= left or a <= right or ahead <= right:
+                return True
+        return False
 
     def _segment(self, state, speed_of, start: float, duration: float, watch, near: bool):
         """Exudyn's solver from ``state`` at ``start`` (s of the run) to ``duration``, at flange_step
@@ -408,6 +415,7 @@ class Simulation:
         lo, hi = self._y_range
         lowest, highest = float(lo.max()), float(hi.min())   # every wheelset's shift inside these is inside its table
         switch, count, seen = [None, start], [0], [wheelsets.evaluations]
+        built, bar = self.built, None if getattr(self.bar, "disable", False) else self.bar
 
         def current():   # the state at the start of the coming step: (q, q̇, q̈)
             return sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), sd.GetODE2Coordinates_tt()
@@ -430,9 +438,10 @@ class Simulation:
             if on_step and self._adaptive and count[0] > 1 and self._near_flange(y, [r[_Y_T] for r in rows]) != near:
                 switch[:] = [tuple(np.array(x) for x in current()), t0]
                 return False
+            speed = built.speed
             if on_step:
                 q_tt = sd.GetODE2Coordinates_tt()
-                sample = {"t": t0, "V": self.built.speed, "s": self.distance, "y": y,
+                sample = {"t": t0, "V": speed, "s": self.distance, "y": y,
                           "rail_y": [e.rail[0] for e in self.elements], "sum_y": [r[_SUM_Y] for r in rows],
                           "y_over_q": [r[_Y_OVER_Q:_Y_OVER_Q + 2] for r in rows],
                           "frame_acc": [c * q_tt[i + 1] - s * q_tt[i] for i, c, s in self.frames]}
@@ -442,11 +451,12 @@ class Simulation:
                     return False
             v = speed_of(start + t)
             if self.track is not None:
-                self.distance += 0.5 * (self.built.speed + v) * h
+                self.distance += 0.5 * (speed + v) * h
                 self._place_rails()
-            if v != self.built.speed:
-                self.built.set_operating_point(v, self.U_y)
-            self.bar.update(h)
+            if v != speed:
+                built.set_operating_point(v, self.U_y)
+            if bar is not None:
+                bar.update(h)
             return True
 
         ss = exu.SimulationSettings()
@@ -508,14 +518,17 @@ class _Periods:
         return None
 
     def _close(self, state) -> Period:
-        ss = self.samples
-        y = np.array([s["y"] for s in ss])
-        amplitudes = (y.max(axis=0) - y.min(axis=0)) / 2
-        yq = np.array([s["y_over_q"] for s in ss]).max(axis=0)
-        flange = [bool(in_flange(y[:, k].max(), self.onset) or in_flange(y[:, k].min(), self.onset))
-                  for k in range(y.shape[1])]
+        ss, n = self.samples, len(self.samples)
+        chain = itertools.chain.from_iterable     # flat iterators into arrays: ~3× faster than nested lists
+        y = np.fromiter(chain(s["y"] for s in ss), float).reshape(n, -1)
+        highest, lowest = y.max(axis=0), y.min(axis=0)
+        amplitudes = (highest - lowest) / 2
+        yq = np.fromiter(chain(chain(s["y_over_q"] for s in ss)), float).reshape(n, -1, 2).max(axis=0)
+        flange = [bool(in_flange(a, self.onset) or in_flange(b, self.onset))
+                  for a, b in zip(highest.tolist(), lowest.tolist())]
         t0, t1 = ss[0]["t"], ss[-1]["t"]
-        p = Period(t0, t1, float(np.mean([s["V"] for s in ss])), 1.0 / max(t1 - t0, 1e-9), amplitudes, flange, yq,
+        speed = float(np.fromiter((s["V"] for s in ss), float, n).mean())
+        p = Period(t0, t1, speed, 1.0 / max(t1 - t0, 1e-9), amplitudes, flange, yq,
                    None if state is None else tuple(np.array(x) for x in state()), ss[0]["V"] - ss[-1]["V"])
         self.periods.append(p)
         self.reference = int(np.argmax(amplitudes))
