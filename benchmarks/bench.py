@@ -117,18 +117,18 @@ def time_integration(repeat: int, step: float, seconds: float = 4.0) -> dict:
     equilibrium.solve_equilibrium(built, speed, r.U_y)
     calls = {"rhs": 0}
     wheelsets = built.wheel_rail_set
-    counted = wheelsets.generalized_forces
+    counted = wheelsets.exudyn_forces
 
     def once():
         sim = nl.Simulation(built, r.U_y, step, tqdm(disable=True))
         assert sim.run(cycle.state, lambda t: speed, seconds, lambda sample, state: True)
 
     t, _ = median_time(once, repeat)
-    wheelsets.generalized_forces = lambda q, q_t: (calls.__setitem__("rhs", calls["rhs"] + 1), counted(q, q_t))[1]
+    wheelsets.exudyn_forces = lambda q, q_t: (calls.__setitem__("rhs", calls["rhs"] + 1), counted(q, q_t))[1]
     try:
         once()
     finally:
-        del wheelsets.generalized_forces
+        del wheelsets.exudyn_forces
     steps = round(seconds / step)
     name = "time integration" if step == nl.STEP else f"time integration {step * 1e3:g} ms"
     return {"name": name, "what": f"time integration, profiles, curve, limit cycle at 468 km/h, {step * 1e3:g} ms "

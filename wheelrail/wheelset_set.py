@@ -80,6 +80,15 @@ class WheelRailSet:
         return np.concatenate([e.generalized_forces(q[6 * k:6 * k + 6], q_t[6 * k:6 * k + 6])
                                for k, e in enumerate(self.elements)])
 
+    def exudyn_forces(self, q, q_t) -> list[float]:
+        """What Exudyn's ObjectGenericODE2.forceUserFunction returns: ``generalized_forces`` as a list
+        (Exudyn converts a list ≈ 1 µs faster than an array, and the compiled kernel's forces need no
+        copy: ≈ 2 µs of a right-hand side's ≈ 44)."""
+        if self.compiled:
+            self._evaluate(q, q_t)
+            return self._forces.tolist()
+        return self.generalized_forces(q, q_t).tolist()
+
     def records(self, q, q_t) -> np.ndarray:
         """(n, len(kernel.LOADS)): each wheelset's row of wheelrail.kernel.LOADS (its wheels' lateral and
         vertical forces in its track frame, as WheelRailElement.wheel_loads; its lateral shift relative
@@ -120,7 +129,7 @@ def add_wheel_rail_set(mbs, nodes: list[int], elements: list[WheelRailElement]) 
     wheelsets = WheelRailSet(elements)
 
     def force(mbs_, t, item, q, q_t):
-        return wheelsets.generalized_forces(q, q_t)
+        return wheelsets.exudyn_forces(q, q_t)
 
     def jacobian(mbs_, t, item, q, q_t, factor_q, factor_v):
         return wheelsets.exudyn_jacobian(q, q_t, factor_q, factor_v)
