@@ -53,6 +53,53 @@ def test_trapezoidal_sensitivities_equal_finite_differences():
     np.testing.assert_allclose(flow.d_speed, dV, rtol=1e-5, atol=1e-7)
 
 
+def test_a_guided_run_is_the_same_run_with_fewer_right_hand_sides():
+    """A guide (a run from a nearby start) only predicts: the states and the sensitivities are those
+    of the unguided run within the steps' Newton tolerance (× the 100 steps), with fewer evaluations
+    of F."""
+    from stability.numerics.orbits.flow import TOLERANCE
+    calls = []
+    system = FunctionSystem(lambda x, V: calls.append(1) or bautin(x, V), 2, bautin_jacobian)
+    x0, T, V = np.array([0.9, 0.1]), 1.03, 0.9
+    guide = trapezoidal(system, x0, T * (1 + 1e-6), V, 100)
+    for sensitivities in (False, True):
+        calls.clear()
+        unguided = trapezoidal(system, x0 + 1e-7, T, V, 100, sensitivities=sensitivities)
+        evaluations = len(calls)
+        calls.clear()
+        guided = trapezoidal(system, x0 + 1e-7, T, V, 100, sensitivities=sensitivities, guide=guide)
+        assert len(calls) < 0.8 * evaluations, (len(calls), evaluations)
+        np.testing.assert_allclose(guided.trajectory, unguided.trajectory, rtol=0, atol=100 * TOLERANCE)
+        if sensitivities:
+            np.testing.assert_allclose(guided.monodromy, unguided.monodromy, rtol=1e-8)
+    with pytest.raises(ValueError, match="guide: a run of 100 steps, this one has 50"):
+        trapezoidal(system, x0, T, V, 50, guide=guide)
+
+
+def test_a_fold_bounds_the_stable_orbits_whose_crossing_is_its_own():
+    """The orbits next to a fold may read unstable (their multipliers at 1 split by the monodromy's
+    error): a stable orbit within FOLD_ORBITS of the fold's bracket makes the fold the lowest stable
+    speed; one further away does not."""
+    from stability.numerics.orbits import Branch
+    from stability.numerics.orbits.continuation import FOLD_ORBITS, SpecialPoint
+
+    def branch(stable):
+        speeds = [5.0, 4.0, 3.0, 2.1, 2.05, 2.2, 2.4, 2.6, 2.8, 3.0]      # a fold between orbits 3 and 4
+        data = {"orbits": [{"x0": [0.0], "period": 1.0, "speed": v, "steps": 10, "multipliers":
+                            [[0.5 if i in stable else 1.01, 0.0]], "trivial_error": 0.0, "iterations": 1,
+                            "residual": 0.0, "amplitude": 1.0} for i, v in enumerate(speeds)],
+                "points": [], "end_reason": "", "end_kind": ""}
+        b = Branch.from_dict(data)
+        b.points.append(SpecialPoint("fold", 2.0, 1.0, 1.0, (2.1, 2.05), True, 3))
+        return b
+
+    assert branch(range(4 + FOLD_ORBITS, 10)).lowest_stable_speed() == 2.0
+    assert branch(range(5 + FOLD_ORBITS, 10)).lowest_stable_speed() == 2.6
+    assert branch(range(0, 4 - FOLD_ORBITS)).lowest_stable_speed() == 2.0
+    assert branch(range(0, 3 - FOLD_ORBITS)).lowest_stable_speed() == 5.0
+    assert branch([]).lowest_stable_speed() is None
+
+
 def test_stable_orbit_of_the_normal_form_period_radius_and_multipliers():
     V = 0.9
     orbits = [periodic_orbit(bautin_system(), [0.95, 0.0], 1.0, V, steps=n, section=velocity_section(1, 2))

@@ -8,7 +8,10 @@ the start). G(y) = (x_N − x0, c·(x0 − a)) has n + 1 rows and the n + 2 unkn
 * tangent t: the unit null vector of the scaled Jacobian, oriented along the previous one;
 * predictor z_p = z + ds·t; phase condition the section through x0 orthogonal to the flow there;
 * corrector: Newton on (G(z), t·(z − z_p)) = 0, the matrix reused from the previous orbit while the
-  residual falls fast (chord), renewed otherwise; converged at every |r_i| ≤ tolerance·scale_i;
+  residual falls fast (chord), renewed otherwise; each run predicts its steps from the previous
+  iterate's (flow's ``guide``); converged at every |r_i| ≤ tolerance·scale_i (Broyden's rank-one
+  update of the chord matrix was tried: it reached the straight-track branch's folds with 20 % fewer
+  right-hand sides, but on the curve's kinked branches it failed more often and took 18–28 % more);
 * step control: ds × 1.5 after ≤ GROW_ITERATIONS iterations (up to ds_max), halved after more than
   SHRINK_ITERATIONS, after a failure, a turn of the tangent by more than MAX_TURN or a correction
   longer than MAX_CORRECTION·ds (a jump to another part of the branch); below CORNER_STEP·ds_min
@@ -36,7 +39,7 @@ from typing import Callable
 
 import numpy as np
 
-from stability.numerics.orbits.flow import FlowError, TOLERANCE as STEP_TOLERANCE, single_threaded, trapezoidal
+from stability.numerics.orbits.flow import Flow, FlowError, TOLERANCE as STEP_TOLERANCE, single_threaded, trapezoidal
 from stability.numerics.orbits.shooting import (TOLERANCE, Orbit, Section, ShootingError, flow_section,
                                                 orbit_from_flow)
 from stability.numerics.orbits.system import System
@@ -59,6 +62,7 @@ UNIT_CIRCLE = 1e-6      # |μ| − 1 beyond which a multiplier counts as outside
 NEAR_ONE = 0.02         # a multiplier crossing within this of +1 belongs to a fold when there is one
 HOPF_NOTE = "the branch returned to the equilibrium"
 FOLD_NOISE = 1e-5       # two opposite folds closer than this × V are the noise of a flat branch: dropped
+FOLD_ORBITS = 2         # a multiplier through +1 within this many orbits of a fold is the fold's own
 
 
 @dataclass(frozen=True)
@@ -138,12 +142,14 @@ class Branch:
 
     def lowest_stable_speed(self) -> float | None:
         """The lowest speed of a stable orbit on the branch, or at a fold bounding a stable part
-        (the nonlinear critical speed where the branch is the hunting branch); None if no orbit is
-        stable."""
+        (the nonlinear critical speed where the branch is the hunting branch): a stable orbit within
+        FOLD_ORBITS of the fold's bracket, where a multiplier's crossing of +1 is the fold's own (the
+        continuation's rule; near a fold the multipliers at 1 split by √ε of the monodromy's error ε, so
+        the orbits next to it may be on either side); None if no orbit is stable."""
         candidates = [o.speed for o in self.orbits if o.stable]
         for p in self.special("fold"):
             i = p.index
-            if any(o.stable for o in self.orbits[max(i, 0):i + 2]):
+            if any(o.stable for o in self.orbits[max(i - FOLD_ORBITS, 0):i + FOLD_ORBITS + 2]):
                 candidates.append(p.speed)
         return min(candidates) if candidates else None
 
@@ -214,12 +220,12 @@ class _Problem:
     def pack(self, x, T, V):
         return np.concatenate([x, [T, V]]) / self.sigma
 
-    def run(self, z, sensitivities: bool):
+    def run(self, z, sensitivities: bool, guide: Flow | None = None):
         x, T, V = self.unpack(z)
         if not T > 0:
             raise ShootingError(f"the corrector drove the period to {T:.4g} s")
         return trapezoidal(self.system, x, T, V, self.options.steps, sensitivities=sensitivities,
-                           tolerance=STEP_TOLERANCE)
+                           tolerance=STEP_TOLERANCE, guide=guide)
 
     def residual(self, z, flow, section: Section):
         x, _, _ = self.unpack(z)
@@ -269,13 +275,13 @@ def _correct(problem: _Problem, z_pred, t, J, section: Section, options: Continu
     iterations). Chord iterations with J while the residual falls by CHORD_CONTRACTION, else J renewed;
     a Newton step longer than ``reach`` (scaled) fails the correction (it left the step's neighbourhood)."""
     z = z_pred.copy()
-    previous, smallest, renew = np.inf, np.inf, False
+    previous, smallest, renew, flow = np.inf, np.inf, False, None
     for iteration in range(MAX_CORRECTOR + 1):
-        flow = problem.run(z, sensitivities=renew)
+        flow = problem.run(z, sensitivities=renew, guide=flow)
         R = np.append(problem.residual(z, flow, section), t @ (z - z_pred))
         size = float(np.max(np.abs(R)))
         if size <= options.tolerance:
-            return z, flow if flow.monodromy is not None else problem.run(z, sensitivities=True), iteration
+            return z, flow if flow.monodromy is not None else problem.run(z, sensitivities=True, guide=flow), iteration
         if iteration == MAX_CORRECTOR:
             break
         smallest = min(smallest, size)
@@ -464,7 +470,7 @@ def _run(problem: _Problem, first: _Point, options: ContinuationOptions, branch:
         crossing = _crossing(point.orbit, new.orbit)
         if crossing is not None:
             kind, test = crossing
-            near_fold = any(p.kind == "fold" and abs(p.index - index) <= 2 for p in branch.points)
+            near_fold = any(p.kind == "fold" and abs(p.index - index) <= FOLD_ORBITS for p in branch.points)
             last = branch.points[-1] if branch.points else None
             if kind == "branch-point" and near_fold:          # the multiplier through +1 is the fold's own
                 pass

@@ -5,7 +5,10 @@ Each step is solved by simplified Newton with the matrix I − h/2·J at the ste
 ``tolerance`` × the system's scale in the residual, from the linearly implicit predictor
 x_k + h·(I − h/2·J)⁻¹·F(x_k) (Newton's first iterate from x_k; against explicit Euler's it saves ~10 %
 of the right-hand sides and, in runs without sensitivities, a third of the Jacobians, which are
-renewed where the iteration converges slowly). With ``sensitivities`` the derivatives of the
+renewed where the iteration converges slowly). A ``guide``, a run of the same steps from a nearby
+start (a shooting corrector's previous iterate), predicts better: its increment, scaled to the step,
+plus its linearized deviation, x_k + (h/h_g)·(g_{k+1} − g_k) + h·(I − h/2·J)⁻¹·J·(x_k − g_k), wrong
+only to second order in x − g. With ``sensitivities`` the derivatives of the
 end state are propagated with the step (the discrete variational equations, exact for the discrete
 map up to the Jacobian's own accuracy):
 
@@ -13,8 +16,9 @@ map up to the Jacobian's own accuracy):
     (I − h/2·J_{k+1})·s_{k+1} = (I + h/2·J_k)·s_k + (F_k + F_{k+1})/(2N)   s = ∂x/∂T, the duration T = N·h
     (I − h/2·J_{k+1})·p_{k+1} = (I + h/2·J_k)·p_k + h/2·(F_V,k + F_V,k+1)  p = ∂x/∂V
 
-with F_V = ∂F/∂V by central differences (relative step SPEED_STEP). The matrix of the step's end is
-the next step's Newton matrix, so its LU factors serve both.
+with F_V = ∂F/∂V by a forward difference from the step's F (relative step SPEED_STEP: its error,
+≈ SPEED_STEP relative, reaches only the continuation's tangent and corrector matrix, not an orbit).
+The matrix of the step's end is the next step's Newton matrix, so its LU factors serve both.
 """
 from __future__ import annotations
 
@@ -32,7 +36,7 @@ __all__ = ["Flow", "FlowError", "trapezoidal", "single_threaded", "TOLERANCE", "
 
 TOLERANCE = 1e-11       # a step's Newton residual, relative to the system's scale
 MAX_ITERATIONS = 12     # simplified-Newton iterations per step before the Jacobian is renewed (then fails)
-SPEED_STEP = 1e-6       # relative step of ∂F/∂V
+SPEED_STEP = 1e-7       # relative step of ∂F/∂V (forward difference)
 
 
 def single_threaded(function):
@@ -52,14 +56,15 @@ class FlowError(RuntimeError):
 
 @dataclass
 class Flow:
-    """A trapezoidal run: samples (N + 1, n) at times k·h; with sensitivities the monodromy (n, n),
-    ∂x_N/∂T and ∂x_N/∂V (n,); F at the start."""
+    """A trapezoidal run over ``duration`` (s): samples (N + 1, n) at times k·h; with sensitivities the
+    monodromy (n, n), ∂x_N/∂T and ∂x_N/∂V (n,); F at the start."""
 
     trajectory: np.ndarray
     monodromy: np.ndarray | None
     d_period: np.ndarray | None
     d_speed: np.ndarray | None
     rhs_start: np.ndarray
+    duration: float
 
     @property
     def end(self) -> np.ndarray:
@@ -68,8 +73,9 @@ class Flow:
 
 @single_threaded
 def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *, sensitivities: bool = False,
-                tolerance: float = TOLERANCE) -> Flow:
-    """Integrate ẋ = F(x, speed) from x0 over ``duration`` in ``steps`` equal steps (module doc)."""
+                tolerance: float = TOLERANCE, guide: Flow | None = None) -> Flow:
+    """Integrate ẋ = F(x, speed) from x0 over ``duration`` in ``steps`` equal steps; ``guide`` a run of
+    as many steps from a nearby start, to predict each step from (module doc)."""
     if not (isinstance(steps, (int, np.integer)) and steps > 0):
         raise ValueError(f"steps = {steps!r}: must be an integer > 0")
     if not (np.isfinite(duration) and duration > 0):
@@ -78,6 +84,8 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
     x = np.array(x0, dtype=float)
     if x.shape != (n,) or not np.all(np.isfinite(x)):
         raise ValueError(f"x0: must be {n} finite numbers")
+    if guide is not None and guide.trajectory.shape != (steps + 1, n):
+        raise ValueError(f"guide: a run of {guide.trajectory.shape[0] - 1} steps, this one has {steps}")
     atol = tolerance * system.scale
     eye = np.eye(n)
 
@@ -90,9 +98,9 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
     def jac(y):
         return system.jacobian(y, speed)
 
-    def rhs_speed(y):
+    def rhs_speed(y, f):
         dv = SPEED_STEP * max(abs(speed), 1.0)
-        return (system.rhs(y, speed + dv) - system.rhs(y, speed - dv)) / (2 * dv)
+        return (system.rhs(y, speed + dv) - f) / dv
 
     k = 0
     F0 = rhs(x)
@@ -104,9 +112,14 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
     out[0] = x
     if sensitivities:
         Phi, s, p = eye.copy(), np.zeros(n), np.zeros(n)
-        FV0 = rhs_speed(x)
+        FV0 = rhs_speed(x, F0)
+    if guide is not None:
+        g, ratio = guide.trajectory, h / (guide.duration / steps)
     for k in range(steps):
-        x1 = x + h * _lu_solve(lu, F0)
+        if guide is None:
+            x1 = x + h * _lu_solve(lu, F0)
+        else:
+            x1 = x + ratio * (g[k + 1] - g[k]) + h * _lu_solve(lu, J0 @ (x - g[k]))
         for it in range(2 * MAX_ITERATIONS + 1):
             F1 = rhs(x1)
             G = x1 - x - h / 2 * (F0 + F1)
@@ -125,7 +138,7 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
             J1 = jac(x1)
             lu1 = scipy.linalg.lu_factor(eye - h / 2 * J1)
             B = eye + h / 2 * J0
-            FV1 = rhs_speed(x1)
+            FV1 = rhs_speed(x1, F1)
             rhs_columns = np.column_stack([B @ Phi, B @ s + (F0 + F1) / (2 * steps), B @ p + h / 2 * (FV0 + FV1)])
             solved = _lu_solve(lu1, rhs_columns)
             Phi, s, p = solved[:, :n], solved[:, n], solved[:, n + 1]
@@ -138,7 +151,7 @@ def trapezoidal(system: System, x0, duration: float, speed: float, steps: int, *
         x, F0 = x1, F1
         out[k + 1] = x
     return Flow(out, Phi if sensitivities else None, s if sensitivities else None, p if sensitivities else None,
-                f_start)
+                f_start, float(duration))
 
 
 def _lu_solve(lu, b: np.ndarray) -> np.ndarray:

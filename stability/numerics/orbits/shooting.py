@@ -130,9 +130,9 @@ def periodic_orbit(system: System, x0, period: float, speed: float, *, steps: in
         raise ValueError(f"period = {period!r}: must be a finite number > 0")
     section = flow_section(system, x, speed) if section is None else section
     n = system.dimension
-    history = []
+    history, flow = [], None
     for iteration in range(max_newton + 1):
-        flow = trapezoidal(system, x, T, speed, steps, sensitivities=True, tolerance=STEP_TOLERANCE)
+        flow = trapezoidal(system, x, T, speed, steps, sensitivities=True, tolerance=STEP_TOLERANCE, guide=flow)
         r = flow.end - x
         size = float(np.max(np.abs(r) / system.scale))
         history.append(size)
