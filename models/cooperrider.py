@@ -100,24 +100,32 @@ phi_c      creep normalisation φc (lateral)                 0.60252      –
 Results (``python models/cooperrider.py``; 200 trapezoidal steps per period)
 ---------------------------------------------------------------------------
 * Hopf speed 53.710 m/s at 3.145 Hz (the linearization at x = 0, brentq on the largest real part).
-* Subcritical: the small unstable cycles go to lower speeds and turn at a fold at 52.011 m/s
-  (3.008 Hz, max |q1| = 9.18 mm, 0.08 mm into the flange): the fold is where the cycles first reach
+* Subcritical: the small unstable cycles go to lower speeds and turn at a fold at 52.0105 m/s
+  (3.008 Hz, max |q1| = 9.19 mm, 0.09 mm into the flange): the fold is where the cycles first reach
   the flange. Above it the stable flange-contact cycles: at 60 m/s max |q1| = 10.34 mm at 3.454 Hz,
   largest nontrivial Floquet multiplier |μ| = 0.432 (a complex pair).
-* Steps per period 100 / 200 / 400: fold 52.01069 / 52.01082 / 52.01100 m/s (a scatter of 3e-4
-  m/s, 6e-6 relative: the flange's kink, no trend), 9.163 / 9.183 / 9.179 mm; at 60 m/s 3.45291 /
-  3.45388 / 3.45413 Hz (second order: the differences fall 4×).
+* Steps per period 100 / 200 / 400 / 800 / 1600: fold 52.00982 / 52.01055 / 52.01072 / 52.01072 /
+  52.01071 m/s (second order down to a floor of ≈ 1e-5 m/s), 9.195 / 9.193 / 9.187 / 9.182 / 9.184
+  mm (±7 µm, no trend); at 60 m/s 3.453047 / 3.453942 / 3.454109 / 3.454175 / 3.454187 Hz against
+  the flow's 3.4541910 Hz: error × N² 11.4 / 9.9 / 13.1 / 10.3 / 9.6 Hz, second order with a
+  coefficient that the flange's kinks move (Numerics below), so the differences do not fall a clean
+  4× (5.4, 2.5, 5.3). The small cycles below the flange are smooth: there they fall 4.000×.
 * Brute force (scipy LSODA, rtol 1e-9, tests/test_cooperrider.py): at 60 m/s from 1 mm the motion
-  settles on a cycle of 10.3406 mm, 3.45419 Hz (the orbit's −7e-5, +9e-5 relative); from the fold's
-  orbit the cycle survives at 1.003 × the fold speed (9.4705 mm against the orbit's 9.4699) and
-  decays to rest at 0.997 × (at 0.155 s⁻¹ in the end, the linearization's rate 0.157 s⁻¹); the
-  monodromy of the flow by finite differences has |μ| = 0.4315.
+  settles on a cycle of 10.3406 mm, 3.454191 Hz (the 200-step orbit 9e-5 and 7.2e-5 relative
+  below); from the fold's orbit the cycle survives at 1.003 × the fold speed (9.4704 mm against the
+  orbit's 9.4698) and decays to rest at 0.997 × (at 0.155 s⁻¹ in the end, the linearization's rate
+  0.157 s⁻¹); the monodromy of the flow by finite differences has |μ| = 0.4315.
 
-Numerics: the flange's kink makes the fixed-step trapezoidal map only piecewise smooth. Its
-trivial multiplier is off 1 by O(h) (0.015 at 60 m/s with 200 steps, instead of the shooting
-tolerance of a smooth field), and within ≈ 0.06 mm of the fold's amplitude the fold's own
-multiplier (≈ 1) jumps by ±0.05 as samples cross |y| = δ: there the stable flag is noise. The fold
-is therefore located again on a fine branch (:func:`refine_fold`, fixed arclength step 0.01).
+Numerics: the flange's kink makes the fixed-step trapezoidal map only piecewise smooth. The stable
+cycles cross |y| = δ eight times a period, and a step with a kink inside errs by O(h²) instead of
+O(h³), by an amount that depends on where in the step the kink falls: the period stays second order,
+but its coefficient changes with the grid's phase (at 60 m/s and 200 steps a start half a step along
+moves the frequency by −8.8e-5 Hz, a third of its error; on the smooth small cycles by 1e-12). The
+trivial multiplier is off 1 by O(h), also with a phase-dependent coefficient (at 200 steps 0.0044 at
+60 m/s and 0.0001–0.034 along the flange branch, instead of the shooting tolerance of a smooth
+field), and within ≈ 0.06 mm of the fold's amplitude the fold's own multiplier (≈ 1) jumps by
+±0.05 as samples cross |y| = δ: there the stable flag is noise. The fold is therefore located again
+on a fine branch (:func:`refine_fold`, fixed arclength step 0.01).
 """
 from __future__ import annotations
 

@@ -12,6 +12,7 @@ import scipy.optimize
 from scipy.integrate import solve_ivp
 
 import models.cooperrider as cp
+from stability.numerics.orbits import periodic_orbit
 
 ROOT = Path(__file__).resolve().parents[1]
 P = cp.DEFAULT
@@ -131,9 +132,10 @@ def test_branch_starts_at_the_hopf_point_and_is_subcritical(branch, fold, hopf):
     assert fold.speed < hopf.speed - 1.0
     # the fold is where the cycles reach the flange (less than 0.5 mm into it)
     assert P.delta < fold.amplitude < P.delta + 5e-4
-    # this model's values (the module doc): 52.0108 m/s at 200, 400 and 800 steps to ±1.5e-4 m/s
-    assert fold.speed == pytest.approx(52.0108, abs=1e-3)
-    assert fold.frequency_hz == pytest.approx(3.0078, abs=1e-3)
+    # this model's values (the module doc): 52.0105 m/s, 3.0082 Hz at 200 steps (52.0107 m/s at
+    # 400–1600 steps; the fold frequency 3.0076–3.0082 Hz at 100–1600)
+    assert fold.speed == pytest.approx(52.0105, abs=1e-3)
+    assert fold.frequency_hz == pytest.approx(3.0080, abs=1e-3)
     # the coarse branch's own fold agrees to its bracket
     coarse = branch.special("fold")[0]
     assert fold.speed <= min(coarse.bracket) + 1e-6
@@ -163,8 +165,9 @@ def test_stability_along_the_branch(branch, fold):
     judged = [o for o, a in zip(large, branch.amplitudes[k:]) if a > fold.amplitude + NEAR_FOLD]
     assert len(judged) >= 8
     assert all(o.stable and np.all(np.abs(o.multipliers) < 1) for o in judged)
-    # the trivial multiplier: the flange's kink makes the fixed-step map's error O(h) (0.015 at 60
-    # m/s, 200 steps; up to 0.06 next to the fold, where it meets the fold's multiplier)
+    # the trivial multiplier: the flange's kink makes the fixed-step map's error O(h), its
+    # coefficient set by where the kinks fall between the steps (measured at 200 steps: 0.0001–0.034
+    # along the flange part, 0.0044 at 60 m/s; < 1e-8 on the cycles off the flange)
     assert max(o.trivial_error for o in branch.orbits) < 0.1
 
 
@@ -211,8 +214,8 @@ def test_brute_force_stable_cycle_at_the_stable_speed(branch):
     x0 = np.zeros(14)
     x0[0] = 1e-3
     sol = integrate(V, x0, 15.0)
-    # tolerances: the orbit's trapezoidal error at 200 steps (the frequency +8.7e-5 relative by
-    # Richardson from 400/800 steps; max |q1| over 200 samples ≈ 1e-4) with a factor ≈ 5
+    # tolerances: the orbit's trapezoidal error at 200 steps (its frequency 7.2e-5 relative below
+    # the flow's, test_steps_per_period_convergence; max |q1| over 200 samples 9e-5 below) × 7–11
     assert envelope(sol, 10.0, 15.0) == pytest.approx(cp.amplitude(orbit.trajectory), rel=1e-3)
     assert frequency(sol, 10.0, 15.0) == pytest.approx(orbit.frequency_hz, rel=5e-4)
     assert orbit.stable
@@ -235,36 +238,99 @@ def test_brute_force_floquet_multipliers_at_the_stable_speed(branch):
     mu = mu[np.argsort(-np.abs(mu))]
     # the flow's trivial multiplier (the start is on the trapezoidal orbit, ≈ 1e-4 off the flow's)
     assert abs(mu[0] - 1) < 1e-3
-    # the largest nontrivial: 0.43150 from the flow; the 200/400/800-step maps give 0.43189,
-    # 0.43181, 0.43150 (the kink's O(h) noise): 2e-3 is ≈ 5× that
+    # the largest nontrivial: 0.43150 from the flow; the 100/200/400/800/1600-step maps give
+    # 0.43280, 0.43189, 0.43177, 0.43135, 0.43142 (the kink's O(h) scatter): 2e-3 is ≈ 5× that at 200
     assert abs(mu[1]) == pytest.approx(orbit.max_multiplier, abs=2e-3)
     assert abs(mu[1].imag) > 0.1 and abs(orbit.multipliers[0].imag) > 0.1      # a complex pair in both
     assert abs(mu[3]) == pytest.approx(abs(orbit.multipliers[2]), abs=2e-3)
+
+
+# --- steps per period -----------------------------------------------------------------------------
+
+def test_trapezoidal_order_on_a_smooth_orbit(branch):
+    """The unstable small cycle at 53 m/s stays off the flange (max |y| 4.6 mm < δ) and off the creep
+    law's saturation (u ≤ 0.36 < 3), so its right-hand side is smooth along it: the frequency is
+    second order with a fixed coefficient (differences fall 4.0002×, 4.0001× per halving, 100–800
+    steps), the trivial multiplier is 1 to ≈ 1e-9 and the period does not depend on where the grid
+    starts (1e-12 Hz). The flange-contact cycles have none of the three: test_steps_per_period_convergence."""
+    V = 53.0
+    o200 = cp.orbit_at(branch, V, stable=False, p=P)
+    orbits = {n: periodic_orbit(cp.system(P), o200.x0, o200.period, V, steps=n) for n in (100, 400)}
+    orbits[200] = o200
+    assert np.max(np.abs(orbits[400].trajectory[:, [0, 2]])) < P.delta
+    f = {n: o.frequency_hz for n, o in orbits.items()}
+    assert (f[200] - f[100]) / (f[400] - f[200]) == pytest.approx(4.0, abs=0.01)
+    assert max(o.trivial_error for o in orbits.values()) < 1e-8
+    shifted = periodic_orbit(cp.system(P), orbits[400].trajectory[1], o200.period, V, steps=200)
+    assert shifted.frequency_hz == pytest.approx(f[200], abs=1e-9)
 
 
 # --- slow ------------------------------------------------------------------------------------------
 
 @pytest.mark.slow
 def test_steps_per_period_convergence(branch, fold):
-    """The fold and the stable cycle at half and double the steps."""
+    """The fold at half and double the steps, and the stable flange-contact cycle's frequency at
+    100–800 steps against the flow's.
+
+    That cycle crosses the flange's kink |y| = δ eight times a period. At a step with a kink inside
+    the trapezoidal rule errs by O(h²) (not O(h³)): F is continuous there but dF/dt jumps, and the
+    error depends on where in the step the kink falls. With eight such steps a period the period's
+    error stays O(h²), but its coefficient moves as the kinks' positions between grid points change
+    with the step, so successive differences do not fall 4× per halving. Measured at 60 m/s (shot
+    from the 200-step orbit's start; the flow 3.4541910264 Hz):
+
+        steps            100        200        400        800        1600
+        frequency Hz     3.4530465  3.4539424  3.4541088  3.4541749  3.4541873
+        error × N² Hz    11.4       9.9        13.1       10.3       9.6
+        differences      8.96e-4    1.66e-4    6.61e-5    1.24e-5    (ratios 5.4, 2.5, 5.3)
+
+    Over eight starts spread across one grid step (four at 800) the frequency spreads by 4.5e-4,
+    9.3e-5, 3.0e-5 Hz at 100, 200, 400 steps, and error × N² covers 8.8–13.7 Hz at each level; the
+    branches' own orbits at 100 / 400 steps (other starts) give the ratio 6.2. Richardson from 400 /
+    800 steps is 5.9e-6 Hz off the flow, only 3× better than 800 steps.
+    test_trapezoidal_order_on_a_smooth_orbit has the clean order below the flange."""
     results = {}
     for n in (100, 400):
         b = cp.hopf_branch(P, steps=n)
         f = cp.refine_fold(b, P)
-        o = cp.orbit_at(b, cp.STABLE_SPEED, p=P)
-        results[n] = (f.speed, f.amplitude, o.frequency_hz)
-        print(n, f.speed, f.amplitude, o.frequency_hz, cp.amplitude(o.trajectory))
-    o200 = cp.orbit_at(branch, cp.STABLE_SPEED, p=P)
-    print(200, fold.speed, fold.amplitude, o200.frequency_hz, cp.amplitude(o200.trajectory))
-    # the fold speed: measured 52.01046 / 52.01082 / 52.01068 m/s at 100 / 200 / 400 steps (the
-    # kink's scatter, of either sign); 1e-3 m/s is ≈ 3× the largest step
+        results[n] = (f.speed, f.amplitude)
+        print(n, f.speed, f.amplitude, f.frequency_hz)
+    print(200, fold.speed, fold.amplitude, fold.frequency_hz)
+    # the fold speed: measured 52.00982 / 52.01055 / 52.01072 m/s at 100 / 200 / 400 steps
+    # (52.01072, 52.01071 at 800, 1600): the 100- and 200-step folds 8.9e-4 and 1.6e-4 m/s below the
+    # limit, then a floor of ≈ 1e-5; the fold amplitude 9.1950 / 9.1934 / 9.1866 mm (9.1817, 9.1839
+    # at 800, 1600): a scatter of ±7 µm without a trend
+    assert 0 < fold.speed - results[100][0] < 1e-3
+    assert 0 < results[400][0] - fold.speed < 3e-4
     for n in (100, 400):
-        assert abs(results[n][0] - fold.speed) < 1e-3
-        assert abs(results[n][1] - fold.amplitude) < 5e-5
-    # the frequency is second order: halving h cuts the difference ≈ 4×
-    d1 = o200.frequency_hz - results[100][2]
-    d2 = results[400][2] - o200.frequency_hz
-    assert 2.5 < d1 / d2 < 6
+        assert abs(results[n][1] - fold.amplitude) < 2e-5
+
+    V = cp.STABLE_SPEED
+    o200 = cp.orbit_at(branch, V, p=P)
+    orbits = {n: periodic_orbit(cp.system(P), o200.x0, o200.period, V, steps=n) for n in (100, 400, 800)}
+    orbits[200] = o200
+    # the kinks: into and out of the flange on each side, on each wheelset
+    crossings = sum(np.count_nonzero(np.diff(np.abs(orbits[400].trajectory[:, i]) > P.delta)) for i in (0, 2))
+    assert crossings == 8
+    # the flow's frequency: LSODA's upward zero crossings of q1 over the last 8 of 20 periods from the
+    # 800-step orbit (whose deviation decays by |μ| ≈ 0.43 a period); measured 3.4541910264 Hz, and
+    # DOP853 at rtol 1e-12, restarted at each kink, agrees to 1e-10 Hz
+    def up(t, x):
+        return x[0]
+    up.direction = 1
+    sol = solve_ivp(lambda t, x: F(x, V), (0.0, 20 * o200.period), orbits[800].x0, method="LSODA", rtol=1e-11,
+                    atol=1e-13 * cp.SCALE, events=up)
+    reference = 1.0 / float(np.mean(np.diff(sol.t_events[0][-9:])))
+    assert reference == pytest.approx(3.4541910264, abs=1e-8)
+    # second order: error × N² within the coefficient's measured range 8.8–13.7 Hz (above) at every
+    # level; a first-order error would grow it 8× from 100 to 800 steps, a third-order one shrink it 8×
+    for n, o in sorted(orbits.items()):
+        print(n, o.frequency_hz, (reference - o.frequency_hz) * n**2)
+        assert 8.0 < (reference - o.frequency_hz) * n**2 < 15.0
+    # where the kinks fall matters: the 200-step orbit started half a step along its path has another
+    # period (measured −8.8e-5 Hz, a third of its error; on the smooth small cycle 1e-12)
+    shifted = periodic_orbit(cp.system(P), orbits[400].trajectory[1], o200.period, V, steps=200)
+    assert abs(shifted.frequency_hz - o200.frequency_hz) > 2e-5
 
 
 @pytest.mark.slow
