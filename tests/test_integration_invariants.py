@@ -66,6 +66,33 @@ def test_equilibrium_stays_an_equilibrium():
     assert np.abs(q[:, free] - q0[free]).max() < 1e-9
 
 
+def test_a_run_leaves_the_equilibrium_in_the_system():
+    """A run from another state (the flange start, moving: the leading wheelset kicked laterally)
+    restores the system's initial configuration when it ends, bit for bit: the equilibrium that
+    BuiltVehicle.solved_at names, at rest. The next solve at that speed starts from it (from the
+    run's start, Newton diverged: "no equilibrium at V = 300.00 km/h, R = 6000 m …"; initial
+    velocities left behind bias every later static solve, linearization and report)."""
+    speed = 300 / KMH
+    r, built, q0 = built_at({"model": "paper_vehicle", "radius": 6000.0, "cant": 0.06}, speed)
+    sd, init = built.mbs.systemData, exu.ConfigurationType.Initial
+
+    def initial():
+        return [np.array(get(init)) for get in (sd.GetODE2Coordinates, sd.GetODE2Coordinates_t,
+                                                sd.GetODE2Coordinates_tt)]
+
+    before = initial()
+    sim = nl.Simulation(built, r.U_y, nl.STEP, tqdm(disable=True))
+    q, v, a = nl._start_state(sim, q0)
+    v[sim.index[0] + 1] += 0.05
+    record(built, r.U_y, (q, v, a), speed, 0.2)
+    for x, y in zip(before, initial()):
+        assert np.array_equal(x, y)
+    assert built.solved_at == (speed, r.U_y)
+    solve_equilibrium(built, speed, r.U_y)
+    free = built.ode2_indices()
+    assert np.abs(built.state() - q0[free]).max() < 1e-9
+
+
 @pytest.mark.parametrize("cone", [0.01, 0.05])
 def test_free_wheelset_rolls_with_the_kinematic_wavelength(cone):
     speed = 5.0

@@ -360,12 +360,17 @@ class Simulation:
         (m/s, t from the start of this run); ``watch(sample, state)`` gets the sample (dict) and a
         function ``state()`` of the state (q, q_t, q_tt arrays) at every ``step`` and returns False to
         stop. Near the flange the run takes ``flange_step`` (the class doc). Returns False when the
-        solver failed (self.error says why)."""
+        solver failed (self.error says why).
+
+        The system's initial configuration (q, q̇, q̈) is restored when the run ends, however it ends:
+        it holds the equilibrium that ``BuiltVehicle.solved_at`` names (stability.numerics.equilibrium),
+        which a run from another state must not overwrite. The operating point stays at the speed of
+        the run's last step; the end state is Exudyn's current configuration."""
         self.built.set_operating_point(speed_of(0.0), self.U_y)
         self._place_rails()
         self.stopped = False
         start, state = 0.0, tuple(np.asarray(x, dtype=float) for x in state)
-        first, self._last_sample = state, None
+        found, self._last_sample = self.state(), None
         try:
             while True:
                 near = self._adaptive and self._near_flange(*self._shift_and_rate(state))
@@ -375,7 +380,7 @@ class Simulation:
         finally:
             for e in self.elements:   # the built vehicle stays on perfect track for what follows
                 e.rail, e.gauge = (0.0, 0.0, 0.0), 0.0
-            self._set_initial(first)  # and keeps the run's start as its initial state, whatever segments ran
+            self._set_initial(found)  # and its initial configuration as the run found it (the equilibrium)
             if self._last_sample is not None:
                 self.time += self._last_sample + self.step
 
