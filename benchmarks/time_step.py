@@ -44,7 +44,7 @@ import numpy as np
 from tqdm import tqdm
 
 from stability.numerics import nonlinear as nl
-from stability.numerics.equilibrium import KMH, solve_equilibrium, start_from
+from stability.numerics.equilibrium import KMH, solve_equilibrium
 from stability.studies.cases import resolve_case
 from vehicle.builder import build
 
@@ -121,7 +121,6 @@ def study(name: str) -> list[dict]:
                      "wall_per_simulated_s": wall / 2.0})
     settled = {}
     for step in (2.5e-4, nl.STEP):
-        start_from(built, (speed, r.U_y), q0.tolist())         # the runs above left their start in the system
         found = nl.settled_cycle(built, r.U_y, speed, step=step)
         t, y, _, _, ok = run(built, r.U_y, found.state, speed, 5e-4, 1e-10, SETTLED_FOLLOW_S)
         settled[step] = harmonic(t, y[:, 0], 2.0)

@@ -93,7 +93,7 @@ from vehicle.builder import BuiltVehicle
 from wheelrail.kernel import LOADS
 
 from stability.numerics import en14363, interrupts
-from stability.numerics.equilibrium import KMH, continue_to, in_flange, solve_equilibrium, start_from
+from stability.numerics.equilibrium import KMH, continue_to, in_flange, solve_equilibrium
 from stability.numerics.vehicle_limits import stability_limits
 
 __all__ = ["NonlinearCriticalSpeed", "Period", "Confirmation", "Simulation", "nonlinear_critical_speed",
@@ -595,16 +595,13 @@ def settled_cycle(built: BuiltVehicle, U_y: float, speed: float, start: tuple | 
     from ``start`` ((q, q̇, q̈) of all ODE2 coordinates; None: the flange start, _start_state, about
     the equilibrium at that speed): its last period (with its end state), or None when the motion
     decays below ``threshold``, does not settle, or the run fails. The system keeps the
-    equilibrium at ``speed`` as its initial state."""
+    equilibrium at ``speed`` as its initial state (Simulation.run restores it)."""
     continue_to(built, speed, U_y)
-    coordinates = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
     sim = Simulation(built, U_y, step, tqdm(disable=True))
-    try:
-        state = _start_state(sim, np.array(coordinates)) if start is None else start
-        periods, _, ok = run_periods(sim, state, lambda t: speed, SETTLE_MAX_S,
-                                     lambda ps: _steady(ps) or _dead(ps, threshold))
-    finally:
-        start_from(built, (speed, U_y), coordinates)
+    if start is None:
+        start = _start_state(sim, np.array(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)))
+    periods, _, ok = run_periods(sim, start, lambda t: speed, SETTLE_MAX_S,
+                                 lambda ps: _steady(ps) or _dead(ps, threshold))
     if not ok or _failure(sim, ok) or not periods or not _steady(periods) or periods[-1].amplitude < threshold:
         return None
     return periods[-1]
@@ -674,26 +671,21 @@ def nonlinear_critical_speed(built: BuiltVehicle, U_y: float, v_start: float, *,
         raise ValueError(f"ramp = {ramp!r} m/s²: must be a finite number > 0")
     started = time.perf_counter()
     solve_equilibrium(built, v_start, U_y)
-    equilibrium = [np.array(x(exu.ConfigurationType.Initial)) for x in (
-        built.mbs.systemData.GetODE2Coordinates, built.mbs.systemData.GetODE2Coordinates_t)]
+    equilibrium = np.array(built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))
     try:
-        result = _run(built, U_y, equilibrium[0], v_start, v_end, ramp, step, threshold, confirm, check_ramp,
+        result = _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm, check_ramp,
                       progress, started)
         for _ in range(RETRIES):   # a Newton failure of the implicit step: the whole run again at half the step
             if result.status != "integration_failed" or result.time_step / 2 < MIN_STEP:
                 break
             note, simulated = f"{result.message}; run again at time step {result.time_step / 2:g} s", result.simulated_s
-            result = _run(built, U_y, equilibrium[0], v_start, v_end, ramp, result.time_step / 2, threshold,
+            result = _run(built, U_y, equilibrium, v_start, v_end, ramp, result.time_step / 2, threshold,
                           confirm, check_ramp, progress, started)
             result.warnings.insert(0, note)
             result.simulated_s += simulated
         return result
-    finally:   # the built system keeps its equilibrium at v_start (for a continuation or a linear analysis)
-        init = exu.ConfigurationType.Initial
-        built.mbs.systemData.SetODE2Coordinates(equilibrium[0].tolist(), init)
-        built.mbs.systemData.SetODE2Coordinates_t(equilibrium[1].tolist(), init)
-        built.mbs.systemData.SetODE2Coordinates_tt(np.zeros_like(equilibrium[1]).tolist(), init)
-        built.set_operating_point(v_start, U_y)
+    finally:   # the built system keeps its equilibrium at v_start (Simulation.run restores it; for a continuation
+        built.set_operating_point(v_start, U_y)   # or a linear analysis) and its operating point (a ramp ends lower)
 
 
 def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm, check_ramp, progress,

@@ -14,11 +14,10 @@ import math
 import time
 from dataclasses import dataclass
 
-import exudyn as exu
 import numpy as np
 from tqdm import tqdm
 
-from stability.numerics.equilibrium import KMH, in_flange, solve_equilibrium, start_from
+from stability.numerics.equilibrium import KMH, in_flange, solve_equilibrium
 from stability.numerics.nonlinear import FLANGE_STEP, STEP, Simulation, _failure
 
 __all__ = ["TrackRun", "track_run", "track_step", "RUN_IN", "STEPS_PER_WAVE"]
@@ -129,7 +128,6 @@ def track_run(built, U_y: float, track, speed: float, length: float, *, step: fl
                              f"{span:g} m between the outer wheelsets needs {length + span:g} m")
         sim.track = track = track.faded_in(span, RUN_IN)
         solve_equilibrium(built, speed, U_y)
-        coordinates = built.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial)
         samples, poses = [], []
         labels, ode2 = built.labels(), built.ode2_indices()
         bodies = [b.name for b in built.spec.moving_bodies if f"{b.name}.y" in labels]
@@ -142,10 +140,7 @@ def track_run(built, U_y: float, track, speed: float, length: float, *, step: fl
             poses.append([[0.0 if i is None else q[i] for i in row] for row in pose])
             return True
 
-        try:
-            ok = sim.run(sim.state(), lambda t: speed, duration, record)
-        finally:
-            start_from(built, (speed, U_y), coordinates)
+        ok = sim.run(sim.state(), lambda t: speed, duration, record)   # which restores the equilibrium
     failed = _failure(sim, ok)
     status, _, message = failed if failed else ("ok", None, f"{length:g} m at {speed * KMH:.1f} km/h on {track.name}")
     n, n_ws = len(samples), len(sim.wheelsets)
