@@ -287,6 +287,21 @@ def test_nonlinear_command_json(tmp_path, capsys):
         assert key in data
 
 
+def test_nonlinear_command_draws_the_describing_curve_unless_asked_for_the_harmonic_one(capsys):
+    """The ramp's quasi-linear curve is the describing function's by default (about 1 s; the harmonic
+    balance takes about 40 s an amplitude on straight track): --amplitude-method harmonic|both asks for it."""
+    from stability.app.cli import main
+
+    code = main(["nonlinear", "paper_vehicle", "--radius", "6000", "--cant", "0.06", "--v-start", "250",
+                 "--amplitudes", "3", "--no-confirm", "--no-progress", "--json", "--v-min", "150", "--v-max", "450",
+                 "--step", "50"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert set(data["amplitude_curves"]) == {"describing"}
+    assert main(["nonlinear", "paper_vehicle", "--amplitude-method", "cubic"]) == 2
+    assert "--amplitude-method: invalid choice: 'cubic'" in capsys.readouterr().err
+
+
 def test_nonlinear_command_writes_its_files_into_out(tmp_path, capsys):
     from stability.app.cli import main
 

@@ -13,13 +13,13 @@ from .result import CommandResult
 __all__ = ["NAME", "HELP", "add_arguments", "run", "text_lines", "linear_speeds", "ramp_start",
            "quasi_linear_curves", "bifurcation_figure"]
 
-MIN_TIME_STEP = 2.5e-4   # s: a default run (74 simulated s) takes about 6 min at this step on 2 cores
+MIN_TIME_STEP = 2.5e-4   # s: a default straight run (66 simulated s) took 50 s at this step (2 cores, under load)
 NAME = "nonlinear"
 HELP = "nonlinear critical speed: start on a limit cycle, ramp the speed down until it dies (time integration)"
 
 
 def add_arguments(parser) -> None:
-    from stability.studies.amplitude import DEFAULT_AMPLITUDES_MM
+    from stability.studies.amplitude import DEFAULT_AMPLITUDES_MM, METHODS
     from stability.numerics.nonlinear import START_FACTOR, STEP, THRESHOLD
 
     add_model_arguments(parser)
@@ -34,15 +34,17 @@ def add_arguments(parser) -> None:
                         metavar="KMH_PER_S",
                         help="speed ramp rate, km/h per s (default: at most 0.5 %% of the speed per hunting period)")
     parser.add_argument("--time-step", type=number("s", MIN_TIME_STEP, 5e-3), default=STEP, metavar="S",
-                        help=f"time step, s, {MIN_TIME_STEP:g} … 5e-3 (default {STEP:g}; the run time grows as 1/step: "
-                             f"about 45 s at 2 ms on straight track, so {MIN_TIME_STEP:g} s takes about 6 min; "
-                             "below it hours)")
+                        help=f"time step, s, {MIN_TIME_STEP:g} … 5e-3 (default {STEP:g}; the run time grows nearly as "
+                             f"1/step: about 10 s at 2 ms on straight track, about a minute at {MIN_TIME_STEP:g} s)")
     parser.add_argument("--threshold", type=number("mm", 0.0, 10.0, lo_open=True), default=THRESHOLD * 1e3,
                         metavar="MM", help="amplitude below which the limit cycle has died, mm "
                                            f"(default {THRESHOLD * 1e3:g})")
     parser.add_argument("--amplitudes", default=",".join(f"{a:g}" for a in DEFAULT_AMPLITUDES_MM), metavar="MM,...",
-                        help="amplitudes of the describing-function curve drawn with the ramp, mm "
+                        help="amplitudes of the quasi-linear curve drawn with the ramp, mm "
                              "(default %(default)s; 'none' to skip it)")
+    parser.add_argument("--amplitude-method", choices=(*METHODS, "both"), default="describing",
+                        help="its method: describing (the describing function, about 1 s; default), harmonic "
+                             "(harmonic balance per wheelset, about 40 s an amplitude on straight track) or both")
     parser.add_argument("--no-confirm", action="store_true", help="skip the constant-speed confirmation runs")
     parser.add_argument("--no-ramp-check", action="store_true",
                         help="one ramp only (default: a second one at half the rate checks the first)")
@@ -103,7 +105,8 @@ def run(args) -> CommandResult:
         built, r.U_y, v_start / KMH, v_end=None if args.v_end is None else args.v_end / KMH,
         ramp=None if args.ramp is None else args.ramp / KMH, step=args.time_step, threshold=args.threshold * 1e-3,
         confirm=not args.no_confirm, check_ramp=not args.no_ramp_check, progress=not args.no_progress)
-    curves = quasi_linear_curves(case, track.radius, amplitudes)
+    methods = None if args.amplitude_method == "both" else (args.amplitude_method,)
+    curves = quasi_linear_curves(case, track.radius, amplitudes, methods)
     data = {**result.to_dict(), "warnings": notes + result.warnings,
             "linear": {m: {"status": x["status"], "critical_speed_kmh": x["critical_speed_kmh"],
                            "frequency_hz": x["frequency_hz"], "limit_kmh": x["limit_kmh"]} for m, x in linear.items()},
@@ -167,15 +170,15 @@ def write_outputs(out, result, linear: dict, curves: dict, title: str) -> list:
     return files
 
 
-def quasi_linear_curves(case: dict, radius: float, amplitudes: list[float]) -> dict:
-    """method → AmplitudeCurve of ``case`` at ``amplitudes`` (mm) by every quasi-linear method
-    (stability.studies.amplitude.METHODS); {} without amplitudes."""
+def quasi_linear_curves(case: dict, radius: float, amplitudes: list[float], methods=None) -> dict:
+    """method → AmplitudeCurve of ``case`` at ``amplitudes`` (mm) by each of ``methods`` (default every
+    quasi-linear method, stability.studies.amplitude.METHODS); {} without amplitudes."""
     from stability.studies.amplitude import METHODS, amplitude_curve
     from stability.studies.cases import study_radius
 
     base = {k: v for k, v in case.items() if k != "contact_linearization"}
     return {m: amplitude_curve({**base, "radius": study_radius(radius)}, amplitudes, method=m, progress=False,
-                               names=CLI_NAMES) for m in METHODS} if amplitudes else {}
+                               names=CLI_NAMES) for m in (METHODS if methods is None else methods)} if amplitudes else {}
 
 
 def bifurcation_figure(out, result, linear: dict, curves: dict, title: str, figsize=(7, 4.6), ramp=None):
