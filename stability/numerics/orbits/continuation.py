@@ -44,7 +44,7 @@ from stability.numerics.orbits.shooting import (TOLERANCE, Orbit, Section, Shoot
                                                 orbit_from_flow)
 from stability.numerics.orbits.system import System
 
-__all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "branch_from_hopf", "MAX_TURN",
+__all__ = ["Branch", "SpecialPoint", "ContinuationOptions", "continue_branch", "branch_from_hopf", "MAX_TURN", "FOLD_ORBITS",
            "END_KINDS"]
 
 END_KINDS = ("hopf", "speed_range", "refused", "max_points", "step")   # how a branch ends (Branch.end_kind)
