@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import math
 
-import exudyn as exu
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -222,14 +221,8 @@ def _run(built, U_y, track, duration, speed=300 / KMH, step=2e-3):
 def test_zero_irregularity_reproduces_the_perfect_track_bit_for_bit(curve):
     """1 s from a kicked equilibrium: every recorded sample and the final state are identical."""
     built, U_y = curve
-    start = Simulation(built, U_y, 2e-3, tqdm(disable=True)).state()
     zero = Irregularity(np.linspace(0.0, 200.0, 801), np.zeros((len(CHANNELS), 801)), "zero")
-    runs = []
-    sd = built.mbs.systemData
-    for track in (None, zero):   # the same start for both (a run leaves its end as the initial state)
-        for setter, x in zip((sd.SetODE2Coordinates, sd.SetODE2Coordinates_t, sd.SetODE2Coordinates_tt), start):
-            setter(x.tolist(), exu.ConfigurationType.Initial)
-        runs.append(_run(built, U_y, track, 1.0))
+    runs = [_run(built, U_y, track, 1.0) for track in (None, zero)]   # the same start (a run restores it)
     (_, perfect, end_perfect), (_, on_zero, end_zero) = runs
     assert len(perfect) == len(on_zero) == 500
     for key in ("y", "sum_y", "y_over_q", "frame_acc"):
