@@ -25,7 +25,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--method", choices=tuple(METHODS), default="describing",
                         help="describing: one amplitude A for every wheelset about its equilibrium (EN 15302 "
                              "practice); harmonic: A the largest wheelset's, the others' amplitudes from the hunting "
-                             "mode and every mean from the cycle-averaged contact forces (default %(default)s)")
+                             "mode and every mean from the cycle-averaged contact forces, about 40 s an amplitude on "
+                             "straight track against 0.2 s (default %(default)s)")
     add_study_arguments(parser)
 
 

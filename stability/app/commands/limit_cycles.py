@@ -41,7 +41,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--amplitudes", default="none", metavar="MM,...",
                         help="amplitudes (mm) of the quasi-linear curves V_cr(A) — the describing function with one "
                              "amplitude and the harmonic balance per wheelset — overlaid on the figure and compared "
-                             "with the branches at the same amplitude (default none)")
+                             "with the branches at the same amplitude (default none; the harmonic balance takes about 40 s an "
+                             "amplitude on straight track)")
     parser.add_argument("--ramp", action="store_true",
                         help="also run the speed ramp of 'railhunt nonlinear' (default settings, minutes) and overlay "
                              "its amplitude on the figure; its V_nl is compared with the periodic solutions")
