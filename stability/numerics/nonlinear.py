@@ -684,8 +684,10 @@ def nonlinear_critical_speed(built: BuiltVehicle, U_y: float, v_start: float, *,
             result.warnings.insert(0, note)
             result.simulated_s += simulated
         return result
-    finally:   # the built system keeps its equilibrium at v_start (Simulation.run restores it; for a continuation
-        built.set_operating_point(v_start, U_y)   # or a linear analysis) and its operating point (a ramp ends lower)
+    finally:
+        # the built system keeps its equilibrium at v_start (Simulation.run restores it) and, for a
+        # continuation or a linear analysis, its operating point there (a ramp ends lower)
+        built.set_operating_point(v_start, U_y)
 
 
 def _run(built, U_y, equilibrium, v_start, v_end, ramp, step, threshold, confirm, check_ramp, progress,
